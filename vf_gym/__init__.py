@@ -1,0 +1,23 @@
+"""vf-gym: Gymnasium environments on the vocal-fold model of Horáček, Šidlof & Švec (2005).
+
+Importing the package registers the environments (see :mod:`vf_gym.envs`).
+"""
+
+from .analysis import Cycles, Summary, cycles, lyapunov_exponent, spectrum, summarize
+from .params import Body, Contact, FoldParams, Geometry, Supports, Tuning
+from .simulate import DEFAULT_TAU, Trace, simulate
+from .stability import Critical, critical_velocity
+
+__all__ = [
+    "Body", "Contact", "Critical", "Cycles", "DEFAULT_TAU", "FoldParams", "Geometry", "Summary",
+    "Supports", "Trace", "Tuning", "critical_velocity", "cycles", "lyapunov_exponent", "simulate",
+    "spectrum", "summarize",
+]
+
+__version__ = "0.1.0"
+
+try:  # registration needs only gymnasium, a core dependency
+    from . import envs as _envs  # noqa: F401
+except ImportError as exc:  # pragma: no cover - the envs package is being built
+    if "vf_gym.envs" not in str(exc):
+        raise

@@ -1,0 +1,277 @@
+"""Signal analysis of simulated stretches: cycles, F0, open quotient, regime, spectrum.
+
+Cycles run between consecutive *cycle markers* (maxima of V2, located by the
+kernel).  Per cycle: F0 = 1/T, the open quotient OQ = open time / T from the
+exact opening and closing instants, the maximum glottal area S, the maximum
+Hertz force F_H and the maximum impact stress σ_max (Eq. 34).
+
+The regime of a stretch is one of
+
+* ``rest``          – the oscillation amplitude is below :data:`REST_AMPLITUDE`;
+* ``regular``       – the per-cycle sequence repeats every cycle (period 1);
+* ``subharmonic``   – it repeats every k ≥ 2 cycles (k ≤ :data:`MAX_PERIOD`);
+* ``quasiperiodic`` – it does not repeat, and the largest Lyapunov exponent is
+  not positive;
+* ``chaotic``       – it does not repeat and the largest Lyapunov exponent,
+  from twin trajectories, exceeds :data:`LYAPUNOV_CHAOS`.
+
+Twin trajectories are meaningful only because the contact switch is located:
+with a fixed-step RK4 across the switch, the flow map is not even continuous
+at the grid and two nearby states separate artificially (ERRATA "Force switch").
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import kernel as kn
+from .aero import shape_vector
+from .contact import impact_stress
+from .params import FoldParams
+from .simulate import DEFAULT_TAU, Trace, fold_vector
+
+#: peak-to-peak V2 below which a stretch is at rest [m]
+REST_AMPLITUDE = 1e-6
+#: relative tolerance for two cycles to count as the same
+PERIOD_TOL = 2e-3
+#: longest period (in cycles) looked for before calling a stretch aperiodic
+MAX_PERIOD = 8
+#: largest Lyapunov exponent above which an aperiodic stretch is chaotic [1/s]
+LYAPUNOV_CHAOS = 5.0
+REGIMES = ("rest", "regular", "subharmonic", "quasiperiodic", "chaotic")
+
+
+@dataclass(frozen=True)
+class Cycles:
+    """Per-cycle quantities (SI); cycle i runs from ``t_start[i]`` to ``t_end[i]``."""
+
+    t_start: np.ndarray
+    t_end: np.ndarray
+    oq: np.ndarray
+    s_max: np.ndarray
+    fh_max: np.ndarray
+    sigma_max: np.ndarray
+
+    @property
+    def period(self) -> np.ndarray:
+        return self.t_end - self.t_start
+
+    @property
+    def f0(self) -> np.ndarray:
+        return 1.0 / self.period
+
+    def __len__(self) -> int:
+        return len(self.t_start)
+
+
+def open_time_function(events: np.ndarray, mode0: int, t0: float):
+    """C(t): open time accumulated since t0, from the exact switch instants."""
+    sw = events[(events[:, 1] == kn.EV_CLOSE) | (events[:, 1] == kn.EV_OPEN)]
+    times = np.concatenate([[t0], sw[:, 0]])
+    # mode after each switch: 1 after a closing, 0 after an opening
+    modes = np.concatenate([[mode0], (sw[:, 1] == kn.EV_CLOSE).astype(int)])
+    open_flag = (modes == 0).astype(float)
+    cum = np.concatenate([[0.0], np.cumsum(np.diff(times) * open_flag[:-1])])
+
+    def C(t):
+        t = np.asarray(t, dtype=float)
+        i = np.clip(np.searchsorted(times, t, side="right") - 1, 0, len(times) - 1)
+        return cum[i] + (t - times[i]) * open_flag[i]
+
+    return C
+
+
+def cycles(trace: Trace, t_min: float | None = None, t_max: float | None = None) -> Cycles:
+    """The cycles of ``trace`` that lie inside [t_min, t_max]."""
+    ev = trace.events
+    marks = ev[ev[:, 1] == kn.EV_CYCLE]
+    lo = -np.inf if t_min is None else t_min
+    hi = np.inf if t_max is None else t_max
+    C = open_time_function(ev, int(trace.data[0, kn.TR_MODE]) if len(trace.data) else 0,
+                           float(trace.data[0, kn.TR_T]) if len(trace.data) else 0.0)
+    if len(marks) < 2:
+        e = np.empty(0)
+        return Cycles(e, e, e, e, e, e)
+    ts, te = marks[:-1, 0], marks[1:, 0]
+    keep = (ts >= lo) & (te <= hi)
+    ts, te = ts[keep], te[keep]
+    s_max = marks[1:, 2][keep]
+    fh = marks[1:, 3][keep]
+    oq = (C(te) - C(ts)) / (te - ts)
+    sig = np.array([impact_stress(trace.fold, f) for f in fh])
+    return Cycles(ts, te, np.clip(oq, 0.0, 1.0), s_max, fh, sig)
+
+
+def detect_period(cyc: Cycles, tol: float = PERIOD_TOL, max_period: int = MAX_PERIOD) -> int:
+    """Smallest k ≤ max_period with cycle n + k equal to cycle n throughout; 0 if none.
+
+    Cycles are compared on (T, max S, max F_H), each relative to its scale.
+    """
+    feats = np.column_stack([cyc.period, cyc.s_max, cyc.fh_max])
+    n = len(feats)
+    if n < 3:
+        return 0
+    scale = np.maximum(np.abs(feats).max(axis=0), 1e-30)
+    # an F_H column of grazing impacts (tiny forces) must not decide alone
+    scale[2] = max(scale[2], 1e-5)
+    for k in range(1, max_period + 1):
+        if n < 2 * k + 1:
+            break
+        diff = np.abs(feats[k:] - feats[:-k]) / scale
+        if np.all(diff < tol):
+            return k
+    return 0
+
+
+def lyapunov_exponent(
+    fold: FoldParams,
+    state: np.ndarray,
+    p_lungs: float,
+    *,
+    duration: float = 1.0,
+    tau: float = DEFAULT_TAU,
+    d0: float = 1e-9,
+    renorm: float = 0.01,
+) -> float:
+    """Largest Lyapunov exponent [1/s] by twin trajectories (Benettin renormalisation).
+
+    A copy of ``state`` is displaced by ``d0`` (in a norm that weights
+    velocities by 1/(2π f1)), both are advanced by the kernel, and every
+    ``renorm`` seconds the log of the separation growth is accumulated and
+    the copy is pulled back to distance d0 along the separation.
+    """
+    fv = fold_vector(fold)
+    sh = shape_vector(fold)
+    l = fold.l
+    omega = 2.0 * math.pi * fold.tuning.f1
+    wts = np.array([l, 1.0, l / omega, 1.0 / omega])
+
+    def dist(a, b):
+        return float(np.linalg.norm((a[:4] - b[:4]) * wts))
+
+    ya = np.array(state, dtype=float)
+    yb = ya.copy()
+    rng = np.random.default_rng(12345)  # fixed: the exponent is deterministic
+    u = rng.standard_normal(4)
+    yb[:4] += d0 * u / np.linalg.norm(u * wts)
+    _fix_mode(yb, fv, fold.g)
+    n = max(1, int(round(renorm / tau)))
+    steps = max(1, int(round(duration / renorm)))
+    tr = np.empty((1, kn.NTRACE))
+    ev = np.empty((int(renorm * 8000) + 64, kn.NEVENT))
+    sa, sb = np.zeros(64), np.zeros(64)
+    total = 0.0
+    for _ in range(steps):
+        st_a = kn.advance(ya, fv, sh, sh, p_lungs, p_lungs, fold.g, fold.g, kn.SMOOTH_HOLD, 1.0,
+                          tau, n, 0, tr, ev, sa)[0]
+        st_b = kn.advance(yb, fv, sh, sh, p_lungs, p_lungs, fold.g, fold.g, kn.SMOOTH_HOLD, 1.0,
+                          tau, n, 0, tr, ev, sb)[0]
+        if (st_a | st_b) & kn.FATAL:
+            return float("nan")
+        d = dist(ya, yb)
+        if d == 0.0:
+            d = 1e-300
+        total += math.log(d / d0)
+        yb[:4] = ya[:4] + (yb[:4] - ya[:4]) * (d0 / d)
+        _fix_mode(yb, fv, fold.g)
+    return total / (steps * n * tau)
+
+
+def _fix_mode(y: np.ndarray, fv: np.ndarray, g: float) -> None:
+    """Give a displaced copy the mode its own δ = y_max − H0 implies (a consistent state)."""
+    _, ym = kn.contact_point(y[kn.IV1], y[kn.IV2], fv[kn.F_L], fv[kn.F_L1], fv[kn.F_a1],
+                             fv[kn.F_a2])
+    delta = ym - (fv[kn.F_amax] + g)
+    if delta > 0.0:
+        y[kn.IMODE] = 1.0
+    elif delta < 0.0:
+        y[kn.IMODE] = 0.0
+
+
+@dataclass(frozen=True)
+class Summary:
+    """Scalar description of one stretch (SI units)."""
+
+    f0: float
+    oq: float
+    regime: str
+    period: int
+    s_max: float
+    fh_max: float
+    sigma_max: float
+    n_cycles: int
+    lyapunov: float | None = None
+
+    def as_dict(self, trace: Trace) -> dict:
+        """The CLI's JSON keys, in the units they name."""
+        return {
+            "f0_hz": self.f0,
+            "oq": self.oq,
+            "regime": self.regime,
+            "period": self.period,
+            "area_max_mm2": self.s_max * 1e6,
+            "hertz_force_max_n": self.fh_max,
+            "sigma_max_pa": self.sigma_max,
+            "q_lps": trace.q * 1e3,
+            "p_lungs_pa": trace.p_lungs,
+            "u0_ms": trace.u0,
+            "n_cycles": self.n_cycles,
+            "lyapunov_per_s": self.lyapunov,
+        }
+
+
+def summarize(trace: Trace, t_min: float | None = None, *, lyapunov: bool = True,
+              lyapunov_duration: float = 1.0) -> Summary:
+    """F0, OQ, maxima and regime of ``trace`` after ``t_min`` (default: its second half).
+
+    When the stretch is aperiodic and ``lyapunov`` is set, the largest
+    Lyapunov exponent is computed from the trace's final state to tell chaos
+    from quasi-periodicity.
+    """
+    t = trace.t
+    if t_min is None:
+        t_min = float(t[0] + 0.5 * (t[-1] - t[0]))
+    cyc = cycles(trace, t_min)
+    win = t >= t_min
+    v2 = trace.V2[win]
+    nan = float("nan")
+    if len(v2) == 0 or (v2.max() - v2.min()) < REST_AMPLITUDE or len(cyc) < 3:
+        return Summary(nan, nan, "rest", 0, float(trace.S[win].max()) if win.any() else nan,
+                       0.0, 0.0, len(cyc))
+    f0 = len(cyc) / float(cyc.t_end[-1] - cyc.t_start[0])
+    oq = float(np.sum(cyc.oq * cyc.period) / np.sum(cyc.period))
+    k = detect_period(cyc)
+    lyap = None
+    if k == 1:
+        regime = "regular"
+    elif k >= 2:
+        regime = "subharmonic"
+        f0 = f0 / k  # the true period spans k marker cycles
+    else:
+        if lyapunov:
+            lyap = lyapunov_exponent(trace.fold, trace.state, trace.p_lungs, tau=trace.tau,
+                                     duration=lyapunov_duration)
+            regime = "chaotic" if lyap > LYAPUNOV_CHAOS else "quasiperiodic"
+        else:
+            regime = "quasiperiodic"
+    return Summary(f0, oq, regime, k, float(cyc.s_max.max()), float(cyc.fh_max.max()),
+                   float(cyc.sigma_max.max()), len(cyc), lyap)
+
+
+def spectrum(trace: Trace, t_min: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Amplitude spectrum of the glottal pressure p(t) after t_min (Fig. 7).
+
+    Returns (frequency [Hz], level [dB re 20 µPa]) of a Hann-windowed FFT.
+    """
+    t = trace.t
+    if t_min is None:
+        t_min = float(t[0] + 0.5 * (t[-1] - t[0]))
+    p = trace.p[t >= t_min]
+    p = p - p.mean()
+    win = np.hanning(len(p))
+    amp = np.abs(np.fft.rfft(p * win)) * 2.0 / win.sum()
+    f = np.fft.rfftfreq(len(p), trace.dt)
+    return f, 20.0 * np.log10(np.maximum(amp, 1e-12) / 20e-6)

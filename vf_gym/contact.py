@@ -1,0 +1,81 @@
+"""Hertz impact model of the closed glottis (Eqs. 15–21) and the impact stress (Eq. 34).
+
+The scalar functions are ``@njit`` so that the integrator kernel calls these
+very functions; they are equally callable from Python.
+"""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+from .params import FoldParams
+
+
+def hertz_stiffness(fold: FoldParams) -> float:
+    """k_H = (4/3) E/(1 − μ_H²) √r with r = 1/|a2| (Eqs. 15–16) [N m^-3/2].
+
+    An explicit ``Contact.k_H`` overrides the formula (the paper quotes ≈ 730,
+    the formula gives ≈ 710: ERRATA "Values to use").
+    """
+    c = fold.contact
+    if c.k_H is not None:
+        return float(c.k_H)
+    return 4.0 / 3.0 * c.E / (1.0 - c.mu_H**2) * math.sqrt(fold.geometry.apex_radius)
+
+
+@njit(cache=True)
+def contact_point(V1, V2, L, L1, a1, a2):
+    """(x_max, y_max): the point of the moving surface nearest the midline (Eq. 19).
+
+    y(x) = a(x) + (x − L1) V1 + V2 (Eq. 18); x_max = min{L, max[0, −(V1 + a1)/a2]}.
+    """
+    x = -(V1 + a1) / a2
+    if x < 0.0:
+        x = 0.0
+    elif x > L:
+        x = L
+    y = a1 * x + 0.5 * a2 * x * x + (x - L1) * V1 + V2
+    return x, y
+
+
+@njit(cache=True)
+def hertz_force(delta, delta_dot, k_H, b_H):
+    """F_H = k_H δ^{3/2} (1 + b_H δ̇) (Eqs. 15, 20).
+
+    For δ < 0 it returns the odd extension −k_H |δ|^{3/2}: the integrator only
+    evaluates it there inside the sub-step that locates an opening, where a
+    smooth continuation of the contact law keeps RK4's order.
+    """
+    if delta >= 0.0:
+        return k_H * delta * math.sqrt(delta) * (1.0 + b_H * delta_dot)
+    d = -delta
+    return -k_H * d * math.sqrt(d) * (1.0 + b_H * delta_dot)
+
+
+@njit(cache=True)
+def contact_forces(F_H, x_max, p_sub, h, L1, l):
+    """Equivalent spring-point forces in contact (Eq. 21).
+
+    The Hertz force acts at x_max; the subglottal pressure acts on [0, x_max]
+    with resultant P_sub h x_max at x_max/2.  Both are distributed on the two
+    spring points by the lever rule.
+    """
+    fa = p_sub * h * x_max
+    F1 = F_H * (L1 + l - x_max) / (2.0 * l) + fa * (L1 + l - 0.5 * x_max) / (2.0 * l)
+    F2 = F_H * (x_max - L1 + l) / (2.0 * l) + fa * (0.5 * x_max - L1 + l) / (2.0 * l)
+    return F1, F2
+
+
+def impact_stress(fold: FoldParams, f_h_max: float) -> float:
+    """Maximum impact stress σ_max = 3 F / (2π R²), R = ∛(¾ r (1 − ν²) F / E) (Eq. 34) [Pa].
+
+    r is the apex radius 1/|a2| used for k_H (Eq. 16); ν is μ_H.
+    """
+    if f_h_max <= 0.0:
+        return 0.0
+    c = fold.contact
+    r = fold.geometry.apex_radius
+    R = (0.75 * r * (1.0 - c.mu_H**2) / c.E * f_h_max) ** (1.0 / 3.0)
+    return 3.0 * f_h_max / (2.0 * math.pi * R * R)

@@ -1,0 +1,105 @@
+"""Linear stability of the open glottis (Sec. 3.1, Eqs. 23–24).
+
+The linear system keeps the terms of Eq. 23 — K2, K5, K8, K12, K15, K16 —
+of the very K_i^int the nonlinear model uses (ERRATA item 5: Appendix B is
+only the special case l = L/2, so it is not used):
+
+    (M − ρ K_acc) V̈ + (B − ρ U0 K_damp) V̇ + (K − ρ U0² K_stiff) V = 0,
+
+with K_acc = [K15 K16], K_damp = [K8 K5], K_stiff = [K12 K2] (rows: int1,
+int2; shape coefficients at U0 = 1).  Dividing by m l/2 and scaling V2 by
+1/l (Eqs. 24–26) changes neither the eigenvalues nor the thresholds.
+
+With V = V0 e^{st}, the critical U0 is the smallest U0 at which an
+eigenvalue crosses into Re(s) > 0: *flutter* when Im(s) ≠ 0 there, and
+*divergence* when the crossing eigenvalue is real (Sec. 3.1, Fig. 4).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .aero import aero_coefficients, p_lungs_from_u0, q_from_u0
+from .params import FoldParams
+from .structure import structure
+
+
+def state_matrix(fold: FoldParams, u0: float, g: float | None = None) -> np.ndarray:
+    """First-order 4 × 4 matrix A of the linearised open-glottis system at U0."""
+    st = structure(fold)
+    ac = aero_coefficients(fold, fold.g if g is None else g)
+    k1, k2 = ac.kint1, ac.kint2
+    rho = fold.rho
+    # columns: V1, V2 (term indices are 0-based: K_i -> i - 1)
+    k_acc = np.array([[k1[14], k1[15]], [k2[14], k2[15]]])
+    k_damp = np.array([[k1[7], k1[4]], [k2[7], k2[4]]])
+    k_stiff = np.array([[k1[11], k1[1]], [k2[11], k2[1]]])
+    Meff = st.M - rho * k_acc
+    Beff = st.B - rho * u0 * k_damp
+    Keff = st.K - rho * u0 * u0 * k_stiff
+    Minv = np.linalg.inv(Meff)
+    return np.block([[np.zeros((2, 2)), np.eye(2)], [-Minv @ Keff, -Minv @ Beff]])
+
+
+def eigenvalues(fold: FoldParams, u0: np.ndarray | float, g: float | None = None) -> np.ndarray:
+    """Eigenvalues s [1/s] of the linear system for each U0 (shape (..., 4))."""
+    u = np.atleast_1d(np.asarray(u0, dtype=float))
+    return np.array([np.linalg.eigvals(state_matrix(fold, x, g)) for x in u])
+
+
+@dataclass(frozen=True)
+class Critical:
+    """The stability boundary of one fold and gap (SI units)."""
+
+    u0: float  #: critical inlet velocity U0,crit [m/s]
+    p_sub: float  #: P_sub,crit = P_lungs at U0,crit (Eq. 30) [Pa]
+    q: float  #: Q_crit (Eq. 31) [m³/s]
+    kind: str  #: "flutter" or "divergence"
+    freq: float  #: Im(s)/2π of the crossing eigenvalue [Hz] (0 for divergence)
+    g: float  #: glottal half-gap [m]
+
+    def as_dict(self) -> dict:
+        return {"u0_crit_ms": self.u0, "p_crit_pa": self.p_sub, "q_crit_lps": self.q * 1e3,
+                "kind": self.kind, "freq_hz": self.freq, "g_mm": self.g * 1e3}
+
+
+def _max_real(fold: FoldParams, u0: float, g: float) -> tuple[float, complex]:
+    s = np.linalg.eigvals(state_matrix(fold, u0, g))
+    i = int(np.argmax(s.real))
+    return float(s[i].real), complex(s[i])
+
+
+def critical_velocity(fold: FoldParams, g: float | None = None, *, u0_max: float = 20.0,
+                      n_scan: int = 400, rtol: float = 1e-10) -> Critical:
+    """Smallest U0 at which the open glottis loses stability (Sec. 3.1).
+
+    A scan on a grid up to ``u0_max`` [m/s] brackets the first sign change of
+    max Re(s); bisection refines it to ``rtol``.  Raises ValueError when the
+    system stays stable up to ``u0_max``.
+    """
+    gap = fold.g if g is None else float(g)
+    grid = np.linspace(0.0, u0_max, n_scan + 1)
+    prev = _max_real(fold, 0.0, gap)[0]
+    if prev >= 0:
+        raise ValueError("the fold is unstable at U0 = 0 (check the damping)")
+    lo = hi = None
+    for a, b in zip(grid[:-1], grid[1:]):
+        if _max_real(fold, b, gap)[0] > 0:
+            lo, hi = a, b
+            break
+    if lo is None:
+        raise ValueError(f"no instability up to u0_max = {u0_max} m/s at g = {gap * 1e3:g} mm")
+    while hi - lo > rtol * hi:
+        mid = 0.5 * (lo + hi)
+        if _max_real(fold, mid, gap)[0] > 0:
+            hi = mid
+        else:
+            lo = mid
+    _, s = _max_real(fold, hi, gap)
+    # divergence: the crossing eigenvalue is real (its imaginary part vanishes)
+    kind = "flutter" if abs(s.imag) > 1e-6 * max(1.0, abs(s)) else "divergence"
+    freq = abs(s.imag) / (2.0 * math.pi) if kind == "flutter" else 0.0
+    return Critical(hi, p_lungs_from_u0(fold, hi, gap), q_from_u0(fold, hi, gap), kind, freq, gap)
