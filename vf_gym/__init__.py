@@ -16,8 +16,4 @@ __all__ = [
 
 __version__ = "0.1.0"
 
-try:  # registration needs only gymnasium, a core dependency
-    from . import envs as _envs  # noqa: F401
-except ImportError as exc:  # pragma: no cover - the envs package is being built
-    if "vf_gym.envs" not in str(exc):
-        raise
+from . import envs as _envs  # noqa: E402,F401  (registers the environments)
