@@ -1,0 +1,76 @@
+"""Figures in the paper's layout (matplotlib, optional extra ``plots``).
+
+Units are converted here, at the edge: mm, mm², m/s, Pa, ms.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from .simulate import Trace
+
+
+def _plt():
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg", force=False)
+        import matplotlib.pyplot as plt
+    except ImportError as exc:  # pragma: no cover
+        raise ImportError("plots need matplotlib: pip install 'vf-gym[plots]'") from exc
+    return plt
+
+
+def _shade_contact(ax, t_ms: np.ndarray, contact: np.ndarray) -> None:
+    """Shade the impact intervals (Fig. 6c, d)."""
+    if not contact.any():
+        return
+    edges = np.flatnonzero(np.diff(contact.astype(int)))
+    starts = list(edges[contact[edges + 1]] + 1)
+    ends = list(edges[~contact[edges + 1]] + 1)
+    if contact[0]:
+        starts.insert(0, 0)
+    if contact[-1]:
+        ends.append(len(contact) - 1)
+    for a, b in zip(starts, ends):
+        ax.axvspan(t_ms[a], t_ms[b], color="tab:red", alpha=0.18, lw=0)
+
+
+def fig6(trace: Trace, path: str | Path | None = None, *, title: str | None = None):
+    """The six panels of Fig. 6: phase planes of w1, w2; w1(t), w2(t) with impacts; S(t); p(t)."""
+    plt = _plt()
+    t_ms = trace.t * 1e3
+    fig, axs = plt.subplots(3, 2, figsize=(10, 9), constrained_layout=True)
+    for j, (w, wd, name) in enumerate(((trace.w1, trace.w1_dot, "w_1"), (trace.w2, trace.w2_dot, "w_2"))):
+        ax = axs[0, j]
+        ax.plot(w * 1e3, wd, lw=0.6, color="tab:blue")
+        ax.set_xlabel(f"${name}$ (mm)")
+        ax.set_ylabel(f"$\\dot{{{name}}}$ (m/s)")
+        ax.set_title(f"({'ab'[j]}) phase plane of ${name}$")
+        ax = axs[1, j]
+        ax.plot(t_ms, w * 1e3, lw=0.7, color="tab:blue")
+        _shade_contact(ax, t_ms, trace.contact)
+        ax.set_xlabel("t (ms)")
+        ax.set_ylabel(f"${name}$ (mm)")
+        ax.set_title(f"({'cd'[j]}) ${name}(t)$, impacts shaded")
+    ax = axs[2, 0]
+    ax.plot(t_ms, trace.S * 1e6, lw=0.7, color="tab:green")
+    ax.set_xlabel("t (ms)")
+    ax.set_ylabel("S (mm$^2$)")
+    ax.set_title("(e) glottal area S(t)")
+    ax = axs[2, 1]
+    ax.plot(t_ms, trace.p, lw=0.7, color="tab:purple")
+    ax.set_xlabel("t (ms)")
+    ax.set_ylabel("p (Pa)")
+    ax.set_title("(f) glottal pressure p(t) at x = L − 0.5 mm")
+    f = trace.fold
+    fig.suptitle(title or (
+        f"f1 = {f.tuning.f1:g} Hz, f2 = {f.tuning.f2:g} Hz, g = {f.g * 1e3:g} mm, "
+        f"U0 = {trace.u0:.3g} m/s, P_lungs = {trace.p_lungs:.0f} Pa, Q = {trace.q * 1e3:.3f} l/s, "
+        f"τ = {trace.tau * 1e6:g} µs"))
+    if path is not None:
+        fig.savefig(path, dpi=130)
+        plt.close(fig)
+    return fig
