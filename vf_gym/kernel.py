@@ -81,10 +81,10 @@ def open_mass_inverse(fold, sh, out):
     """out = (M − ρ K_acc)⁻¹ row-major: the open-glottis effective mass with the
     added-mass terms K15, K16 of Eqs. 12–13 moved to the left-hand side."""
     rho = fold[F_rho]
-    m11 = fold[F_M] + rho * sh[14]
-    m12 = fold[F_M + 1] + rho * sh[15]
-    m21 = fold[F_M + 2] + rho * sh[30]
-    m22 = fold[F_M + 3] + rho * sh[31]
+    m11 = fold[F_M] - rho * sh[14]
+    m12 = fold[F_M + 1] - rho * sh[15]
+    m21 = fold[F_M + 2] - rho * sh[30]
+    m22 = fold[F_M + 3] - rho * sh[31]
     det = m11 * m22 - m12 * m21
     out[0] = m22 / det
     out[1] = -m12 / det

@@ -153,8 +153,9 @@ class Tuning:
                 f"Tuning.f2 = {self.f2!r} Hz must exceed Tuning.f1 = {self.f1!r} Hz; "
                 "the valid range is (f1, 5000] Hz"
             )
-        check_range("Tuning.df1", self.df1, 0.0, 2.0 * self.f1, hi_open=True, unit="Hz")
-        check_range("Tuning.df2", self.df2, 0.0, 2.0 * self.f2, hi_open=True, unit="Hz")
+        # 0 is allowed: the undamped fold (B = 0) of the energy check
+        check_range("Tuning.df1", self.df1, 0.0, 2.0 * self.f1, lo_open=False, hi_open=True, unit="Hz")
+        check_range("Tuning.df2", self.df2, 0.0, 2.0 * self.f2, lo_open=False, hi_open=True, unit="Hz")
         if self.tuning_root not in ("low_c1", "high_c1"):
             raise ValueError(
                 f"Tuning.tuning_root = {self.tuning_root!r} is not one of 'low_c1', 'high_c1'"

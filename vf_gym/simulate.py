@@ -16,9 +16,12 @@ from .aero import p_lungs_from_u0, q_from_u0, shape_vector, u0_from_p_lungs, u0_
 from .contact import hertz_stiffness
 from .params import FoldParams
 
-#: default RK4 step [s], chosen by measurement (benchmarks/convergence.py):
-#: halving it changes F0 by < 1e-5 and OQ by < 1e-4 on the Fig. 6 case.
-DEFAULT_TAU = 20e-6
+#: default RK4 step [s], chosen by measurement (``benchmarks/convergence.py``):
+#: halving it to the paper's 20 µs changes F0 by ≈ 3e-9 (100/105 Hz) to
+#: ≈ 5e-8 (200/205 Hz) relative and OQ by < 3e-8, far inside the 1e-5 / 1e-4
+#: budget.  At 100 µs the cycle markers start to miss crossings, so 40 µs
+#: keeps a wide margin while running twice as fast as the paper's step.
+DEFAULT_TAU = 40e-6
 #: default bound on the rotation |V1| (slope of the rod) beyond which the
 #: small-displacement aerodynamics (w ≪ H0) is meaningless [-]
 DEFAULT_V1_MAX = 0.5

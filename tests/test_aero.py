@@ -1,0 +1,182 @@
+"""Aerodynamics: K_i of Eq. 11 against Appendix A, Eq. 14 against a direct quadrature of Eq. 8."""
+
+import numpy as np
+import pytest
+from scipy.integrate import quad
+
+from vf_gym.aero import (
+    U0_POWER,
+    aero_coefficients,
+    bernoulli_terms,
+    inner_integrals,
+    p_lungs_from_u0,
+    q_from_u0,
+    shape_vector,
+    u0_from_p_lungs,
+    u0_from_q,
+)
+from vf_gym.params import FoldParams
+from vf_gym.reference import open_forces
+
+FOLD = FoldParams()
+
+
+def _I(x, fold, u0):
+    """I1..I5 and derivatives at velocity u0, Ū(x)."""
+    ii = np.empty(11)
+    inner_integrals(x, fold.L1, fold.H0, fold.geometry.a1, fold.geometry.a2, ii)
+    I = ii[:5].copy()
+    d = ii[5:10].copy()
+    I[3:] *= u0  # I4, I5 carry Ū ∝ U0
+    d[3:] *= u0
+    return I, d, u0 * ii[10]
+
+
+def appendix_a(x, fold, u0):
+    """The 16 K_i(x) exactly as printed in Appendix A, with the two ERRATA fixes
+    (no √(b² − 4ac) in A.2; I2'·I5' in the last two terms of A.6)."""
+    L = fold.geometry.L
+    L1 = fold.L1
+    (I1, I2, I3, I4, I5), (d1, d2, d3, d4, d5), Ub = _I(x, fold, u0)
+    (J1, J2, J3, J4, J5), (e1, e2, e3, e4, e5), UbL = _I(L, fold, u0)
+    U = u0
+    return np.array([
+        -0.5 * L1**2 * U**2 * e3**2 + 0.5 * L1**2 * U**2 * d3**2 - L1 * U * e3 * e4 - 0.5 * e4**2
+        + L1 * U * d3 * d4 + 0.5 * d4**2,
+        U * UbL * e3 - U * Ub * d3 - UbL * e5 + Ub * d5,
+        -0.5 * U**2 * e3**2 + 0.5 * U**2 * d3**2 + U * e3 * e5 - 0.5 * e5**2 - U * d3 * d5 + 0.5 * d5**2,
+        -0.5 * e1**2 + 0.5 * d1**2,
+        U * J3 - U * I3 - J5 + I5 - UbL * e2 + Ub * d2,
+        U * e2 * e3 - U * d2 * d3 - e2 * e5 + d2 * d5,
+        -0.5 * e2**2 + 0.5 * d2**2,
+        -L1 * U * J3 + L1 * U * I3 - J4 + I4 - UbL * e1 + Ub * d1,
+        -L1 * U * e1 * e3 + L1 * U * d1 * d3 - e1 * e4 + d1 * d4,
+        U * e1 * e3 - U * d1 * d3 - e1 * e5 + d1 * d5,
+        -e1 * e2 + d1 * d2,
+        -L1 * U * UbL * e3 + L1 * U * Ub * d3 - UbL * e4 + Ub * d4,
+        L1 * U**2 * e3**2 - L1 * U**2 * d3**2 + U * e3 * e4 - U * d3 * d4 - L1 * U * e3 * e5 - e4 * e5
+        + L1 * U * d3 * d5 + d4 * d5,
+        -L1 * U * e2 * e3 + L1 * U * d2 * d3 - e2 * e4 + d2 * d4,
+        -J1 + I1,
+        -J2 + I2,
+    ])
+
+
+def derived_K(x, fold, u0):
+    g = np.empty(16)
+    gL = np.empty(16)
+    ii = np.empty(11)
+    geo = fold.geometry
+    bernoulli_terms(x, fold.L1, fold.H0, geo.a1, geo.a2, ii, g)
+    bernoulli_terms(geo.L, fold.L1, fold.H0, geo.a1, geo.a2, ii, gL)
+    return (g - gL) * u0**U0_POWER
+
+
+@pytest.mark.parametrize("x", [0.3e-3, 2.0e-3, 4.1e-3, 5.8e-3, 6.3e-3])
+@pytest.mark.parametrize("u0", [0.7, 1.6, 4.0])
+def test_derived_K_agree_with_appendix_A_with_its_two_fixes(x, u0):
+    """Appendix A (fixed) vs the derivation from Eqs. 8–10: each K_i to 1e-12 relative."""
+    a = appendix_a(x, FOLD, u0)
+    d = derived_K(x, FOLD, u0)
+    for i in range(16):
+        assert abs(a[i] - d[i]) <= 1e-12 * abs(a[i]), (f"K{i + 1}", a[i], d[i])
+
+
+def test_closed_form_inner_integrals_match_numerical_quadrature():
+    f = FOLD
+    Hb = lambda s: f.H0 - f.geometry.a(s)  # noqa: E731
+    x = 4.0e-3
+    ii = np.empty(11)
+    inner_integrals(x, f.L1, f.H0, f.geometry.a1, f.geometry.a2, ii)
+    ref = [
+        quad(lambda s: 0.5 * s * (s - 2 * f.L1) / Hb(s), 0, x, epsrel=1e-13)[0],
+        quad(lambda s: s / Hb(s), 0, x, epsrel=1e-13)[0],
+        quad(lambda s: 1 / Hb(s), 0, x, epsrel=1e-13)[0],
+        quad(lambda s: f.H0 * (s - f.L1) / Hb(s) ** 2, 0, x, epsrel=1e-13)[0],
+        quad(lambda s: f.H0 / Hb(s) ** 2, 0, x, epsrel=1e-13)[0],
+    ]
+    assert ii[:5] == pytest.approx(ref, rel=1e-11)
+
+
+@pytest.mark.parametrize("g", [0.05e-3, 0.2e-3, 1.0e-3])
+def test_eq14_quadrature_has_converged(g):
+    """24 Gauss–Legendre nodes per graded panel vs 96: 1e-12 relative."""
+    a = shape_vector(FOLD, g)
+    b = shape_vector(FOLD, g, nodes=96)
+    assert np.max(np.abs(a - b) / np.abs(b)) < 1e-12
+
+
+def _direct_forces(fold, V, Vd, Vdd, u0, n=400):
+    """F1, F2 by direct quadrature of Eq. 8 with ũ from linearised continuity (ERRATA item 4).
+
+    ũ(x) = [w Ū − w(0) U0 + ∫0^x ẇ] / H̄;  Φ = ∫ ũ;  p̃ = −ρ{[Φ_t + Ū ũ + ũ²/2](x) − [·](L)};
+    F_j = h ∫ p̃ w_j dx with the lever weights of Eq. 14.  Integrals by nested Gauss–Legendre.
+    """
+    geo = fold.geometry
+    L, L1, l, H0, h = geo.L, fold.L1, fold.l, fold.H0, geo.h
+    V1, V2 = V
+    Z1, Z2 = Vd
+    A1, A2 = Vdd
+    Hb = lambda x: H0 - geo.a(x)  # noqa: E731
+    Ub = lambda x: u0 * H0 / Hb(x)  # noqa: E731
+
+    def u(x, a, b):  # ũ for displacement coefficients (a, b) = (V1, V2) and rates (Z1, Z2)
+        w = (x - L1) * a[0] + a[1]
+        w0 = -L1 * a[0] + a[1]
+        iw = b[0] * (x * x / 2 - L1 * x) + b[1] * x
+        return (w * Ub(x) - w0 * u0 + iw) / Hb(x)
+
+    xg, wg = np.polynomial.legendre.leggauss(n)
+
+    def integral(f, a, b):
+        xs = 0.5 * (b - a) * (xg + 1) + a
+        return 0.5 * (b - a) * np.sum(wg * f(xs))
+
+    def G(x):
+        ut = u(x, (V1, V2), (Z1, Z2))
+        # Φ_t = ∫ ∂ũ/∂t: the same formula with (V, V̇) → (V̇, V̈)
+        phit = integral(lambda s: u(s, (Z1, Z2), (A1, A2)), 0.0, x)
+        return phit + Ub(x) * ut + 0.5 * ut * ut
+
+    GL = G(L)
+    xs = 0.5 * L * (xg + 1)
+    ws = 0.5 * L * wg
+    p = np.array([-fold.rho * (G(x) - GL) for x in xs])
+    w1 = (l + L1 - xs) / (2 * l)
+    w2 = (l - L1 + xs) / (2 * l)
+    return np.array([h * np.sum(ws * p * w1), h * np.sum(ws * p * w2)])
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_generalized_forces_agree_with_direct_quadrature_of_eq8(seed):
+    rng = np.random.default_rng(seed)
+    V = rng.normal(size=2) * np.array([0.05, 1e-4])
+    Vd = rng.normal(size=2) * np.array([20.0, 0.1])
+    Vdd = rng.normal(size=2) * np.array([2e4, 100.0])
+    u0 = 1.6
+    F = open_forces(FOLD, V, Vd, Vdd, u0)
+    Fd = _direct_forces(FOLD, V, Vd, Vdd, u0)
+    assert F == pytest.approx(Fd, rel=1e-8)
+
+
+def test_coefficients_scale_with_u0_powers():
+    ac = aero_coefficients(FOLD)
+    k1a, _ = ac.at(1.0)
+    k1b, _ = ac.at(2.0)
+    assert k1b == pytest.approx(k1a * 2.0**U0_POWER, rel=1e-15)
+
+
+def test_steady_relations_eq29_31_fig6_values():
+    """Fig. 6 caption: U0 = 1.6 m/s, g = 0.2 mm give Q = 0.18 l/s and P_lungs = 380 Pa (1 %)."""
+    f = FoldParams(g=0.2e-3)
+    assert p_lungs_from_u0(f, 1.6) == pytest.approx(380.0, rel=0.01)
+    assert q_from_u0(f, 1.6) * 1e3 == pytest.approx(0.18, rel=0.01)
+    assert u0_from_p_lungs(f, p_lungs_from_u0(f, 1.6)) == pytest.approx(1.6, rel=1e-14)
+    assert u0_from_q(f, q_from_u0(f, 1.6)) == pytest.approx(1.6, rel=1e-14)
+
+
+def test_errata_fig10_text_inconsistency():
+    """ERRATA: at g = 0.3 mm, Eqs. 30–31 give ≈ 1.52 kPa at 0.46 l/s, and 1.3 kPa ↔ Q ≈ 0.42 l/s."""
+    f = FoldParams(g=0.3e-3)
+    assert p_lungs_from_u0(f, u0_from_q(f, 0.46e-3)) == pytest.approx(1520.0, rel=0.01)
+    assert q_from_u0(f, u0_from_p_lungs(f, 1300.0)) * 1e3 == pytest.approx(0.425, abs=0.01)
