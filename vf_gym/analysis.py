@@ -31,7 +31,7 @@ from . import kernel as kn
 from .aero import shape_vector
 from .contact import impact_stress
 from .params import FoldParams
-from .simulate import DEFAULT_TAU, Trace, fold_vector
+from .simulate import DEFAULT_TAU, DEFAULT_V1_MAX, Trace, fold_vector
 
 #: peak-to-peak V2 below which a stretch is at rest [m]
 REST_AMPLITUDE = 1e-6
@@ -135,6 +135,7 @@ def lyapunov_exponent(
     tau: float = DEFAULT_TAU,
     d0: float = 1e-9,
     renorm: float = 0.01,
+    v1_max: float = DEFAULT_V1_MAX,
 ) -> float:
     """Largest Lyapunov exponent [1/s] by twin trajectories (Benettin renormalisation).
 
@@ -143,7 +144,7 @@ def lyapunov_exponent(
     ``renorm`` seconds the log of the separation growth is accumulated and
     the copy is pulled back to distance d0 along the separation.
     """
-    fv = fold_vector(fold)
+    fv = fold_vector(fold, v1_max=v1_max)
     sh = shape_vector(fold)
     l = fold.l
     omega = 2.0 * math.pi * fold.tuning.f1
@@ -253,7 +254,7 @@ def summarize(trace: Trace, t_min: float | None = None, *, lyapunov: bool = True
     else:
         if lyapunov:
             lyap = lyapunov_exponent(trace.fold, trace.state, trace.p_lungs, tau=trace.tau,
-                                     duration=lyapunov_duration)
+                                     duration=lyapunov_duration, v1_max=trace.v1_max)
             regime = "chaotic" if lyap > LYAPUNOV_CHAOS else "quasiperiodic"
         else:
             regime = "quasiperiodic"

@@ -22,9 +22,11 @@ from .params import FoldParams
 #: budget.  At 100 µs the cycle markers start to miss crossings, so 40 µs
 #: keeps a wide margin while running twice as fast as the paper's step.
 DEFAULT_TAU = 40e-6
-#: default bound on the rotation |V1| (slope of the rod) beyond which the
-#: small-displacement aerodynamics (w ≪ H0) is meaningless [-]
-DEFAULT_V1_MAX = 0.5
+#: default bound on the rotation |V1| (the slope of the rod) [-].  It is a
+#: runaway guard, not a validity limit: regular phonation at g = 0.3 mm
+#: reaches |V1| ≈ 0.5 and the irregular regimes above Q ≈ 0.44 l/s reach
+#: |V1| ≈ 2.8 (measured by ``vf-gym ramp``), far beyond w ≪ H0 (Eq. 10).
+DEFAULT_V1_MAX = 3.0
 #: Fig. 6 initial condition: w1(0) = w2(0) = 0.1 mm, at rest
 FIG6_W0 = (0.1e-3, 0.1e-3)
 
@@ -96,6 +98,7 @@ class Trace:
     events: np.ndarray  #: (m, 4) event rows
     status: int
     state: np.ndarray = field(repr=False)  #: final kernel state (to continue from)
+    v1_max: float = DEFAULT_V1_MAX  #: the rotation bound the run used
 
     @property
     def t(self) -> np.ndarray:
@@ -208,4 +211,4 @@ def simulate(
         traces.append(tr[:nr])
         evs.append(ev[:ne])
         done += n
-    return Trace(fold, tau, u, p, qq, np.concatenate(traces), np.concatenate(evs), status, y)
+    return Trace(fold, tau, u, p, qq, np.concatenate(traces), np.concatenate(evs), status, y, v1_max)
