@@ -1,0 +1,496 @@
+"""Quasi-static ramps and parameter sweeps, with a pluggable executor.
+
+A **ramp** (Fig. 10) changes the drive in steps, up and then down.  Each step
+holds the drive for ``hold`` seconds, continuing from the state the previous
+step ended in, drops the first ``transient`` seconds and summarises the rest
+with :func:`vf_gym.analysis.summarize`.  When a step ends at rest, the next one
+starts from that state with ``seed`` metres added to V2: an exactly resting
+state never leaves rest, even above the flutter threshold (ERRATA "Seed the
+ramps").
+
+*Settling.*  Near a threshold, or after a jump between attractors, the
+transient can outlast a 0.5 s hold, and a window that still holds it looks
+aperiodic.  So when the analysed window is aperiodic, the step is held another
+``hold`` seconds and the new window (again without its first ``transient``
+seconds) is analysed, for at most ``settle_max`` extra seconds.  A truly
+chaotic step stays aperiodic and simply spends ``hold + settle_max`` at its
+level.  ``settle_max=0`` gives the plain fixed hold.  Each step records the
+hold it actually used.
+
+*Validity bound.*  The kernel stops a run when the rod slope |V1| exceeds
+``v1_max``.  The paper's ramp goes to Q = 0.55 l/s, where |V1| reaches
+about 2.7, far beyond the small displacements (w ≪ H0) the aerodynamics
+assumes; ramps therefore run with the loose guard :data:`RAMP_V1_MAX` and
+record the peak |V1| of every step: steps beyond :data:`SMALL_SLOPE` are
+flagged, not hidden.
+
+*Chaos.*  Aperiodic steps are told apart by the largest Lyapunov exponent.
+:func:`vf_gym.analysis.lyapunov_exponent` uses the default |V1| bound and so
+returns NaN beyond it; :func:`lyapunov` here is the same Benettin
+twin-trajectory algorithm with the ramp's bound (a workaround until the core
+function takes ``v1_max``).
+
+A **sweep** runs many independent tasks (each a ramp or a single run) through
+an executor: ``"process"`` (a local process pool, the default), ``"dask"``
+(a dask.distributed cluster, optional extra ``dist``) or ``"serial"``.  Task
+functions are top-level and take plain, picklable arguments, so results are
+identical whichever executor runs them, and are returned in task order.
+A cache directory, when given, stores each finished task as JSON under a
+hash of its arguments, so an interrupted sweep resumes where it stopped.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import inspect
+import json
+import math
+import os
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from . import kernel as kn
+from .aero import shape_vector
+from .analysis import LYAPUNOV_CHAOS, _fix_mode, cycles, lyapunov_exponent, summarize
+from .params import FoldParams
+from .simulate import DEFAULT_TAU, fold_vector, simulate
+
+#: |V1| bound used by ramps and sweeps (see the module docstring)
+RAMP_V1_MAX = 5.0
+#: |V1| beyond which the rod slope makes w ≪ H0 (Eq. 10) plainly false: at 0.5 the
+#: rod ends move ±1.7 mm against H0 = 5.4 mm + g; steps beyond it are flagged
+SMALL_SLOPE = 0.5
+#: default seed added to V2 when a step starts from rest [m]
+DEFAULT_SEED = 1e-5
+#: bump this when the meaning of cached results changes
+CACHE_VERSION = 1
+
+
+# ---------------------------------------------------------------- Lyapunov
+def lyapunov(fold: FoldParams, state: np.ndarray, p_lungs: float, *, duration: float = 1.0,
+             tau: float = DEFAULT_TAU, v1_max: float = RAMP_V1_MAX, d0: float = 1e-9,
+             renorm: float = 0.01) -> float:
+    """Largest Lyapunov exponent [1/s]: :func:`vf_gym.analysis.lyapunov_exponent` with a |V1| bound.
+
+    Uses the core function when it accepts ``v1_max``; otherwise the same
+    algorithm (norm, seed, renormalisation) is run here with the bound.
+    """
+    if "v1_max" in inspect.signature(lyapunov_exponent).parameters:
+        return float(lyapunov_exponent(fold, state, p_lungs, duration=duration, tau=tau, d0=d0,
+                                       renorm=renorm, v1_max=v1_max))
+    fv = fold_vector(fold, v1_max=v1_max)
+    sh = shape_vector(fold)
+    l = fold.l
+    omega = 2.0 * math.pi * fold.tuning.f1
+    wts = np.array([l, 1.0, l / omega, 1.0 / omega])
+    ya = np.array(state, dtype=float)
+    yb = ya.copy()
+    rng = np.random.default_rng(12345)
+    u = rng.standard_normal(4)
+    yb[:4] += d0 * u / np.linalg.norm(u * wts)
+    _fix_mode(yb, fv, fold.g)
+    n = max(1, int(round(renorm / tau)))
+    steps = max(1, int(round(duration / renorm)))
+    tr = np.empty((1, kn.NTRACE))
+    ev = np.empty((int(renorm * 8000) + 64, kn.NEVENT))
+    sa, sb = np.zeros(64), np.zeros(64)
+    total = 0.0
+    for _ in range(steps):
+        st_a = kn.advance(ya, fv, sh, sh, p_lungs, p_lungs, fold.g, fold.g, kn.SMOOTH_HOLD, 1.0,
+                          tau, n, 0, tr, ev, sa)[0]
+        st_b = kn.advance(yb, fv, sh, sh, p_lungs, p_lungs, fold.g, fold.g, kn.SMOOTH_HOLD, 1.0,
+                          tau, n, 0, tr, ev, sb)[0]
+        if (st_a | st_b) & kn.FATAL:
+            return float("nan")
+        d = float(np.linalg.norm((ya[:4] - yb[:4]) * wts)) or 1e-300
+        total += math.log(d / d0)
+        yb[:4] = ya[:4] + (yb[:4] - ya[:4]) * (d0 / d)
+        _fix_mode(yb, fv, fold.g)
+    return total / (steps * n * tau)
+
+
+# ---------------------------------------------------------------- one step
+@dataclass
+class Step:
+    """One held drive level of a ramp (SI inside, named units in :meth:`row`)."""
+
+    direction: str  #: "up" or "down"
+    u0: float  #: [m/s]
+    p_lungs: float  #: [Pa]
+    q: float  #: [m³/s]
+    f0: float  #: [Hz] (NaN at rest)
+    oq: float  #: open quotient [-]
+    regime: str
+    period: int
+    s_max: float  #: largest glottal area in the window [m²]
+    fh_max: float  #: largest Hertz force [N]
+    sigma_max: float  #: largest impact stress (Eq. 34) [Pa]
+    n_cycles: int
+    lyapunov: float | None  #: [1/s], only for aperiodic steps
+    v1_peak: float  #: max |V1| over the step [-]
+    hold: float  #: simulated time actually spent at this level [s]
+    status: int  #: kernel status bits (non-zero fatal bits: the step failed)
+    cycle_s_max: list = field(default_factory=list, repr=False)  #: per-cycle max S [m²]
+
+    @property
+    def impacts(self) -> bool:
+        return bool(self.fh_max > 0.0)
+
+    def row(self) -> dict:
+        """The CSV/JSON columns, in the units they name (NaN becomes None)."""
+        def c(v):
+            return None if isinstance(v, float) and not math.isfinite(v) else v
+
+        return {
+            "direction": self.direction, "q_lps": c(self.q * 1e3), "p_lungs_pa": c(self.p_lungs),
+            "u0_ms": c(self.u0), "f0_hz": c(self.f0), "oq": c(self.oq), "regime": self.regime,
+            "period": self.period, "sigma_max_pa": c(self.sigma_max),
+            "area_max_mm2": c(self.s_max * 1e6), "hertz_force_max_n": c(self.fh_max),
+            "n_cycles": self.n_cycles,
+            "lyapunov_per_s": None if self.lyapunov is None else c(float(self.lyapunov)),
+            "v1_peak": c(self.v1_peak), "beyond_small_slope": bool(self.v1_peak > SMALL_SLOPE),
+            "hold_s": c(self.hold), "status": self.status,
+        }
+
+
+def hold_step(fold: FoldParams, state: np.ndarray | None, *, direction: str = "up",
+              u0: float | None = None, p_lungs: float | None = None, q: float | None = None,
+              hold: float = 0.5, transient: float = 0.25, settle_max: float = 2.0,
+              tau: float = DEFAULT_TAU, v1_max: float = RAMP_V1_MAX, lyapunov_s: float = 1.0,
+              w0: tuple[float, float] = (DEFAULT_SEED, DEFAULT_SEED), keep_trace: bool = False):
+    """Hold one drive level from ``state`` (or from rest at ``w0``); return (Step, final state, traces)."""
+    if not 0.0 <= transient < hold:
+        raise ValueError(f"transient = {transient!r} s is outside the valid range [0, hold = {hold}) s")
+    spent = 0.0
+    traces = []
+    v1_peak = 0.0
+    status = 0
+    while True:
+        tr = simulate(fold, u0=u0, p_lungs=p_lungs, q=q, duration=hold, tau=tau, state=state, w0=w0,
+                      v1_max=v1_max)
+        spent += hold
+        status |= tr.status
+        state = tr.state
+        v1_peak = max(v1_peak, float(np.abs(tr.V1).max()))
+        if keep_trace:
+            traces.append(tr)
+        if tr.failed:
+            s = summarize(tr, lyapunov=False)
+            break
+        t_min = float(tr.t[0]) + transient
+        s = summarize(tr, t_min, lyapunov=False)
+        if s.period != 0 or s.regime == "rest" or spent > settle_max + 1e-12:
+            break
+    lyap = None
+    regime = s.regime
+    if regime == "quasiperiodic" and not tr.failed and lyapunov_s > 0:
+        lyap = lyapunov(fold, state, tr.p_lungs, duration=lyapunov_s, tau=tau, v1_max=v1_max)
+        regime = "chaotic" if lyap > LYAPUNOV_CHAOS else "quasiperiodic"
+    cyc = cycles(tr, float(tr.t[0]) + transient)
+    step = Step(direction, tr.u0, tr.p_lungs, tr.q, s.f0, s.oq, regime, s.period, s.s_max, s.fh_max,
+                s.sigma_max, s.n_cycles, lyap, v1_peak, spent, int(status),
+                [float(x) for x in cyc.s_max])
+    return step, state, traces
+
+
+def _at_rest(step: Step) -> bool:
+    return step.regime == "rest"
+
+
+# ---------------------------------------------------------------- ramps
+@dataclass
+class Ramp:
+    """A quasi-static ramp: its steps in the order they were run."""
+
+    fold: FoldParams
+    drive: str  #: "q", "p_lungs" or "u0"
+    steps: list[Step]
+    settings: dict
+    traces: list = field(default_factory=list, repr=False)  #: per step, when kept
+
+    def rows(self) -> list[dict]:
+        return [s.row() for s in self.steps]
+
+    def up(self) -> list[Step]:
+        return [s for s in self.steps if s.direction == "up"]
+
+    def down(self) -> list[Step]:
+        return [s for s in self.steps if s.direction == "down"]
+
+    def as_dict(self) -> dict:
+        f = self.fold
+        return {"fold": {"f1_hz": f.tuning.f1, "f2_hz": f.tuning.f2, "gap_mm": f.g * 1e3,
+                         "tuning_root": f.tuning_root},
+                "drive": self.drive, "settings": self.settings, "steps": self.rows(),
+                "cycle_area_max_mm2": [[x * 1e6 for x in s.cycle_s_max] for s in self.steps]}
+
+
+def levels(start: float, stop: float, step: float) -> np.ndarray:
+    """start, start + step, ..., stop (inclusive, rounded to kill float drift)."""
+    if step <= 0 or stop < start:
+        raise ValueError(f"need start <= stop and step > 0 (got {start}, {stop}, {step})")
+    n = int(math.floor((stop - start) / step + 1e-9)) + 1
+    return np.round(start + step * np.arange(n), 12)
+
+
+def ramp(fold: FoldParams, values: Sequence[float], *, drive: str = "q", down: bool = True,
+         hold: float = 0.5, transient: float = 0.25, settle_max: float = 2.0,
+         seed: float = DEFAULT_SEED, tau: float = DEFAULT_TAU, v1_max: float = RAMP_V1_MAX,
+         lyapunov_s: float = 1.0, keep_traces: bool = False, progress: bool = False,
+         stop_on_failure: bool = True) -> Ramp:
+    """Run a quasi-static ramp over ``values`` (SI: m³/s for ``q``, Pa, or m/s), up then down.
+
+    The down leg revisits the levels in reverse, without repeating the top one.
+    """
+    if drive not in ("q", "p_lungs", "u0"):
+        raise ValueError(f"drive = {drive!r} is not one of 'q', 'p_lungs', 'u0'")
+    vals = [float(v) for v in values]
+    seq = [("up", v) for v in vals]
+    if down:
+        seq += [("down", v) for v in vals[::-1][1:]]
+    settings = {"hold_s": hold, "transient_s": transient, "settle_max_s": settle_max, "seed_m": seed,
+                "tau_s": tau, "v1_max": v1_max, "lyapunov_s": lyapunov_s}
+    out = Ramp(fold, drive, [], settings)
+    state = None
+    bar = _bar(len(seq), progress, desc=f"ramp g={fold.g * 1e3:g} mm")
+    for direction, v in seq:
+        if state is not None and (not out.steps or _at_rest(out.steps[-1])):
+            state = np.array(state, dtype=float)
+            state[kn.IV2] += seed
+        step, state, trs = hold_step(fold, state, direction=direction, hold=hold, transient=transient,
+                                     settle_max=settle_max, tau=tau, v1_max=v1_max,
+                                     lyapunov_s=lyapunov_s, w0=(seed, seed), keep_trace=keep_traces,
+                                     **{drive: v})
+        out.steps.append(step)
+        if keep_traces:
+            out.traces.append(trs)
+        bar.update(1)
+        if step.status & kn.FATAL and stop_on_failure:
+            break
+    bar.close()
+    return out
+
+
+def ramp_features(r: Ramp) -> dict:
+    """The Fig. 10 features of a ramp (named units; None when absent)."""
+    up, dn = r.up(), r.down()
+
+    def q(s):
+        return round(s.q * 1e3, 6)
+
+    out: dict = {}
+    osc_up = [s for s in up if s.regime != "rest"]
+    out["first_oscillation_q_lps"] = q(osc_up[0]) if osc_up else None
+    onset = next((i for i, s in enumerate(up) if s.regime == "regular" and s.impacts), None)
+    out["onset_q_lps"] = q(up[onset]) if onset is not None else None
+    out["onset_p_lungs_pa"] = up[onset].p_lungs if onset is not None else None
+    out["onset_oq"] = up[onset].oq if onset is not None else None
+    out["onset_f0_hz"] = up[onset].f0 if onset is not None else None
+    if onset is not None:
+        j = onset
+        while j + 1 < len(up) and up[j + 1].regime == "regular":
+            j += 1
+        out["regular_until_q_lps"] = q(up[j])
+        band = [s for s in up[onset:j + 1]]
+        k = int(np.argmin([s.oq for s in band]))
+        out["oq_min"] = band[k].oq
+        out["oq_min_q_lps"] = q(band[k])
+        out["first_irregular_up_q_lps"] = q(up[j + 1]) if j + 1 < len(up) else None
+        out["first_irregular_up_regime"] = up[j + 1].regime if j + 1 < len(up) else None
+    else:
+        out.update(regular_until_q_lps=None, oq_min=None, oq_min_q_lps=None,
+                   first_irregular_up_q_lps=None, first_irregular_up_regime=None)
+    ch_up = [s for s in up if s.regime == "chaotic"]
+    out["chaos_up_q_lps"] = q(ch_up[0]) if ch_up else None
+    out["chaos_up_p_lungs_pa"] = ch_up[0].p_lungs if ch_up else None
+    out["chaos_up_lyapunov_per_s"] = ch_up[0].lyapunov if ch_up else None
+    out["subharmonic_up_q_lps"] = [q(s) for s in up if s.regime == "subharmonic"]
+    out["quasiperiodic_up_q_lps"] = [q(s) for s in up if s.regime == "quasiperiodic"]
+    ch_dn = [s for s in dn if s.regime == "chaotic"]
+    out["chaos_down_lowest_q_lps"] = q(ch_dn[-1]) if ch_dn else None
+    irr_dn = [s for s in dn if s.regime in ("chaotic", "quasiperiodic", "subharmonic")
+              and s.q * 1e3 > 0.3]
+    out["irregular_down_lowest_q_lps"] = q(irr_dn[-1]) if irr_dn else None
+    osc_dn = [s for s in dn if s.regime != "rest"]
+    out["last_oscillation_down_q_lps"] = q(osc_dn[-1]) if osc_dn else None
+    out["beyond_small_slope_from_q_lps"] = next((q(s) for s in up if s.v1_peak > SMALL_SLOPE), None)
+    out["failed_steps"] = sum(1 for s in r.steps if s.status & kn.FATAL)
+    # do up and down agree level by level?
+    by_q = {q(s): s for s in up}
+    diff = [q(s) for s in dn if q(s) in by_q and by_q[q(s)].regime != s.regime]
+    out["regime_differs_down_q_lps"] = diff
+    return out
+
+
+# ---------------------------------------------------------------- executors
+def _bar(total: int, enabled: bool, desc: str = ""):
+    if enabled:
+        try:
+            from tqdm.auto import tqdm
+
+            return tqdm(total=total, desc=desc, leave=False)
+        except ImportError:  # pragma: no cover
+            pass
+
+    class _Null:
+        def update(self, n=1):
+            pass
+
+        def close(self):
+            pass
+
+    return _Null()
+
+
+def _key(fn: Callable, task: dict) -> str:
+    blob = json.dumps({"fn": f"{fn.__module__}.{fn.__qualname__}", "task": task, "v": CACHE_VERSION},
+                      sort_keys=True, default=repr)
+    return hashlib.sha256(blob.encode()).hexdigest()[:24]
+
+
+def run_tasks(fn: Callable[[dict], dict], tasks: Iterable[dict], *, executor: str = "process",
+              workers: int | None = None, scheduler: str | None = None, client=None,
+              cache_dir: str | Path | None = None, progress: bool = False, desc: str = "sweep") -> list:
+    """Run ``fn(task)`` for every task and return the results in task order.
+
+    ``fn`` must be a top-level function of picklable dicts returning a
+    JSON-serialisable value.  ``executor`` is ``"process"`` (local pool of
+    ``workers`` processes, default ``min(2, cpu count)``), ``"dask"``
+    (``scheduler`` address, or an existing ``client``; needs the ``dist`` extra)
+    or ``"serial"``.  With ``cache_dir``, finished tasks are stored and reused.
+    """
+    tasks = list(tasks)
+    results: list = [None] * len(tasks)
+    todo = list(range(len(tasks)))
+    cache = Path(cache_dir) if cache_dir else None
+    if cache is not None:
+        cache.mkdir(parents=True, exist_ok=True)
+        left = []
+        for i in todo:
+            f = cache / f"{_key(fn, tasks[i])}.json"
+            if f.exists():
+                results[i] = json.loads(f.read_text())
+            else:
+                left.append(i)
+        todo = left
+
+    def done(i, res):
+        # a JSON round trip: cached and fresh results are then the very same objects
+        res = json.loads(json.dumps(res))
+        results[i] = res
+        if cache is not None:
+            tmp = cache / f".{_key(fn, tasks[i])}.tmp"
+            tmp.write_text(json.dumps(res))
+            os.replace(tmp, cache / f"{_key(fn, tasks[i])}.json")
+        bar.update(1)
+
+    bar = _bar(len(todo), progress, desc)
+    try:
+        if not todo:
+            pass
+        elif executor == "serial":
+            for i in todo:
+                done(i, fn(tasks[i]))
+        elif executor == "process":
+            import concurrent.futures as cf
+            import multiprocessing as mp
+
+            n = workers or min(2, os.cpu_count() or 1)
+            if n <= 1 or len(todo) == 1:
+                for i in todo:
+                    done(i, fn(tasks[i]))
+            else:
+                ctx = mp.get_context("spawn")
+                with cf.ProcessPoolExecutor(max_workers=min(n, len(todo)), mp_context=ctx) as pool:
+                    futs = {pool.submit(fn, tasks[i]): i for i in todo}
+                    for fut in cf.as_completed(futs):
+                        done(futs[fut], fut.result())
+        elif executor == "dask":
+            try:
+                from dask.distributed import Client, as_completed
+            except ImportError as exc:  # pragma: no cover
+                raise ImportError("--executor dask needs dask.distributed: pip install 'vf-gym[dist]'") from exc
+            own = client is None
+            if own:
+                if not scheduler:
+                    raise ValueError("executor 'dask' needs a scheduler address (--scheduler HOST:PORT)")
+                client = Client(scheduler)
+            try:
+                futs = client.map(fn, [tasks[i] for i in todo], pure=False)
+                index = {f.key: i for f, i in zip(futs, todo)}
+                for fut in as_completed(futs):
+                    done(index[fut.key], fut.result())
+            finally:
+                if own:
+                    client.close()
+        else:
+            raise ValueError(f"executor = {executor!r} is not one of 'process', 'dask', 'serial'")
+    finally:
+        bar.close()
+    return results
+
+
+# ---------------------------------------------------------------- task functions
+def fold_from_task(t: dict) -> FoldParams:
+    return FoldParams().with_(f1=t["f1"], f2=t["f2"], g=t["gap_mm"] * 1e-3,
+                              tuning_root=t.get("tuning_root", "low_c1"))
+
+
+def ramp_task(t: dict) -> dict:
+    """Top-level task: one ramp.  Keys: f1, f2, gap_mm, drive, values (SI), and ramp() options."""
+    fold = fold_from_task(t)
+    opts = {k: t[k] for k in ("hold", "transient", "settle_max", "seed", "tau", "v1_max", "lyapunov_s",
+                              "down") if k in t}
+    r = ramp(fold, t["values"], drive=t["drive"], **opts)
+    d = r.as_dict()
+    d["features"] = ramp_features(r)
+    return d
+
+
+def point_task(t: dict) -> dict:
+    """Top-level task: one run from rest at one drive level (independent of any other)."""
+    fold = fold_from_task(t)
+    step, _, _ = hold_step(fold, None, direction="up", hold=t.get("hold", 1.0),
+                           transient=t.get("transient", 0.5), settle_max=t.get("settle_max", 2.0),
+                           tau=t.get("tau", DEFAULT_TAU), v1_max=t.get("v1_max", RAMP_V1_MAX),
+                           lyapunov_s=t.get("lyapunov_s", 1.0),
+                           w0=tuple(t.get("w0", (1e-4, 1e-4))), **{t["drive"]: t["value"]})
+    row = step.row()
+    row.update({"f1_hz": t["f1"], "f2_hz": t["f2"], "gap_mm": t["gap_mm"]})
+    return row
+
+
+def sweep_ramps(combos: Sequence[dict], values: Sequence[float], *, drive: str, executor: str = "process",
+                workers: int | None = None, scheduler: str | None = None, client=None,
+                cache_dir=None, progress: bool = False, **ramp_opts) -> list[dict]:
+    """One ramp per combination of (f1, f2, gap_mm[, tuning_root]), run in parallel."""
+    tasks = [dict(c, drive=drive, values=[float(v) for v in values], **ramp_opts) for c in combos]
+    return run_tasks(ramp_task, tasks, executor=executor, workers=workers, scheduler=scheduler,
+                     client=client, cache_dir=cache_dir, progress=progress, desc="ramps")
+
+
+def step_from_row(row: dict, cycle_area_mm2: Sequence[float] = ()) -> Step:
+    """Rebuild a :class:`Step` from its JSON row (as written by :meth:`Step.row`)."""
+    def f(v):
+        return float("nan") if v is None else float(v)
+
+    return Step(row["direction"], f(row["u0_ms"]), f(row["p_lungs_pa"]), f(row["q_lps"]) * 1e-3,
+                f(row["f0_hz"]), f(row["oq"]), row["regime"], int(row["period"]),
+                f(row["area_max_mm2"]) * 1e-6, f(row["hertz_force_max_n"]), f(row["sigma_max_pa"]),
+                int(row["n_cycles"]), row["lyapunov_per_s"], f(row["v1_peak"]), f(row["hold_s"]),
+                int(row["status"]), [x * 1e-6 for x in cycle_area_mm2])
+
+
+def ramp_from_dict(d: dict) -> Ramp:
+    fd = d["fold"]
+    fold = FoldParams().with_(f1=fd["f1_hz"], f2=fd["f2_hz"], g=fd["gap_mm"] * 1e-3,
+                              tuning_root=fd.get("tuning_root", "low_c1"))
+    cyc = d.get("cycle_area_max_mm2") or [[] for _ in d["steps"]]
+    return Ramp(fold, d["drive"], [step_from_row(r, c) for r, c in zip(d["steps"], cyc)], d["settings"])
+
+
+__all__ = ["RAMP_V1_MAX", "Ramp", "Step", "hold_step", "levels", "lyapunov", "point_task", "ramp",
+           "ramp_features", "ramp_from_dict", "ramp_task", "run_tasks", "sweep_ramps"]
