@@ -26,7 +26,7 @@ def test_kernel_rhs_equals_numpy_reference(mode, seed):
     mo = np.empty(4)
     kn.open_mass_inverse(fv, sh, mo)
     aux = np.empty(4)
-    a1, a2 = kn.accel(V[0], V[1], Z[0], Z[1], mode, fv, sh, mo, u0, p, fold.H0, aux, True)
+    a1, a2 = kn.accel(V[0], V[1], Z[0], Z[1], mode, fv, sh, mo, u0, p, fold.H0, aux, 2)
     ref = reference_rhs(fold, np.r_[V, Z], mode, u0, p)
     assert np.allclose([a1, a2], ref["Vdd"], rtol=1e-12, atol=0)
     for k, name in enumerate(("S", "p", "F_H", "delta")):

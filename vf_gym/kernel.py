@@ -99,8 +99,9 @@ def accel(V1, V2, Z1, Z2, mode, fold, sh, mo, U0, P, H0, aux, full):
     Open (mode 0): M V̈ + B V̇ + K V + F = 0 with F of Eqs. 12–13; the V̈ terms
     are on the left through ``mo`` = (M − ρ K_acc)⁻¹ (:func:`open_mass_inverse`).
     Contact (mode 1): F of Eq. 21 (Hertz force plus P_sub on [0, x_max]).
-    With ``full`` it also fills aux = (S, p, F_H, δ): the glottal area
-    (Eq. 33), the probe pressure, the contact force and y_max − H0.
+    With ``full`` ≥ 1 it also fills aux[0, 2, 3] = (S, F_H, δ): the glottal
+    area (Eq. 33), the contact force and y_max − H0; with ``full`` = 2 also
+    aux[1] = p, the probe pressure (only needed where the trace is recorded).
     """
     bz1 = fold[F_B] * Z1 + fold[F_B + 1] * Z2
     bz2 = fold[F_B + 2] * Z1 + fold[F_B + 3] * Z2
@@ -128,11 +129,12 @@ def accel(V1, V2, Z1, Z2, mode, fold, sh, mo, U0, P, H0, aux, full):
         if full:
             x_max, y_max = contact_point(V1, V2, fold[F_L], fold[F_L1], fold[F_a1], fold[F_a2])
             delta = y_max - H0
-            ps = _aero_sum(sh, 32, U0, U02, t0, V2, t2, t3, Z2, t5, t6, Z1, t8, t9, t10, V1, t12, t13)
             aux[0] = 2.0 * fold[F_h] * max(-delta, 0.0)
-            aux[1] = -rho * (ps + sh[46] * a1 + sh[47] * a2)
             aux[2] = 0.0
             aux[3] = delta
+            if full == 2:
+                ps = _aero_sum(sh, 32, U0, U02, t0, V2, t2, t3, Z2, t5, t6, Z1, t8, t9, t10, V1, t12, t13)
+                aux[1] = -rho * (ps + sh[46] * a1 + sh[47] * a2)
     else:
         x_max, y_max = contact_point(V1, V2, fold[F_L], fold[F_L1], fold[F_a1], fold[F_a2])
         delta = y_max - H0
@@ -153,15 +155,25 @@ def accel(V1, V2, Z1, Z2, mode, fold, sh, mo, U0, P, H0, aux, full):
 
 @njit(cache=True, inline="always")
 def rk4_from(A1, A2, V1, V2, Z1, Z2, mode, dt, fold, sh, mo, U0, P, H0, aux):
-    """One classical RK4 step of Eq. 27 of length dt, given the first-stage accelerations."""
+    """One classical RK4 step of Eq. 27 of length dt, given the first-stage accelerations.
+
+    Each mode gets its own copy with a constant mode, so that the compiler
+    drops the other force law from the three inner stages."""
+    if mode == 0:
+        return _rk4_mode(A1, A2, V1, V2, Z1, Z2, 0, dt, fold, sh, mo, U0, P, H0, aux)
+    return _rk4_mode(A1, A2, V1, V2, Z1, Z2, 1, dt, fold, sh, mo, U0, P, H0, aux)
+
+
+@njit(cache=True, inline="always")
+def _rk4_mode(A1, A2, V1, V2, Z1, Z2, mode, dt, fold, sh, mo, U0, P, H0, aux):
     h2 = 0.5 * dt
-    b1, b2 = accel(V1 + h2 * Z1, V2 + h2 * Z2, Z1 + h2 * A1, Z2 + h2 * A2, mode, fold, sh, mo, U0, P, H0, aux, False)
+    b1, b2 = accel(V1 + h2 * Z1, V2 + h2 * Z2, Z1 + h2 * A1, Z2 + h2 * A2, mode, fold, sh, mo, U0, P, H0, aux, 0)
     Zb1 = Z1 + h2 * A1
     Zb2 = Z2 + h2 * A2
-    c1, c2 = accel(V1 + h2 * Zb1, V2 + h2 * Zb2, Z1 + h2 * b1, Z2 + h2 * b2, mode, fold, sh, mo, U0, P, H0, aux, False)
+    c1, c2 = accel(V1 + h2 * Zb1, V2 + h2 * Zb2, Z1 + h2 * b1, Z2 + h2 * b2, mode, fold, sh, mo, U0, P, H0, aux, 0)
     Zc1 = Z1 + h2 * b1
     Zc2 = Z2 + h2 * b2
-    d1, d2 = accel(V1 + dt * Zc1, V2 + dt * Zc2, Z1 + dt * c1, Z2 + dt * c2, mode, fold, sh, mo, U0, P, H0, aux, False)
+    d1, d2 = accel(V1 + dt * Zc1, V2 + dt * Zc2, Z1 + dt * c1, Z2 + dt * c2, mode, fold, sh, mo, U0, P, H0, aux, 0)
     Zd1 = Z1 + dt * c1
     Zd2 = Z2 + dt * c2
     s = dt / 6.0
@@ -264,7 +276,7 @@ def _switching_step(A1, A2, V1, V2, Z1, Z2, mode, tau, t, fold, sh, mo, U0, P, H
         if switches > MAX_SWITCHES:
             status |= ST_SLIDING
             break
-        A1, A2 = accel(cV1, cV2, cZ1, cZ2, mode, fold, sh, mo, U0, P, H0, aux, False)
+        A1, A2 = accel(cV1, cV2, cZ1, cZ2, mode, fold, sh, mo, U0, P, H0, aux, 0)
     return nV1, nV2, nZ1, nZ2, mode, nev, status
 
 
@@ -272,7 +284,7 @@ def _switching_step(A1, A2, V1, V2, Z1, Z2, mode, tau, t, fold, sh, mo, U0, P, H
 def _cycle_marker(Z2a, A2a, nV1, nV2, nZ1, nZ2, mode, tau, t, fold, sh, mo, U0, P, H0, aux):
     """Instant of the V2 maximum inside a sub-step: root of the cubic Hermite
     interpolant of Z2 (end slopes are the accelerations), by bisection."""
-    E1, E2 = accel(nV1, nV2, nZ1, nZ2, mode, fold, sh, mo, U0, P, H0, aux, False)
+    E1, E2 = accel(nV1, nV2, nZ1, nZ2, mode, fold, sh, mo, U0, P, H0, aux, 0)
     lo, hi = 0.0, 1.0
     for _ in range(40):
         m = 0.5 * (lo + hi)
@@ -332,8 +344,9 @@ def advance(y, fold, shape_a, shape_b, p_a, p_b, g_a, g_b, smooth_kind, t_smooth
             open_mass_inverse(fold, sh, mo)
         H0 = amax + g
         U0 = inlet_velocity(P, H0, aL, rho)
-        A1, A2 = accel(V1, V2, Z1, Z2, mode, fold, sh, mo, U0, P, H0, aux, True)
-        if rec_every > 0 and k % rec_every == 0 and nrec < trace.shape[0]:
+        record = rec_every > 0 and k % rec_every == 0 and nrec < trace.shape[0]
+        A1, A2 = accel(V1, V2, Z1, Z2, mode, fold, sh, mo, U0, P, H0, aux, 2 if record else 1)
+        if record:
             row = trace[nrec]
             row[TR_T] = t
             row[TR_V1] = V1

@@ -160,8 +160,16 @@ class Trace:
 
 
 def initial_state(fold: FoldParams, w0: tuple[float, float] = FIG6_W0) -> np.ndarray:
-    """A kernel state at rest with the masses displaced to w0 = (w1, w2) [m]."""
-    return kn.new_state(w0[0], w0[1], fold.l)
+    """A kernel state at rest with the masses displaced to w0 = (w1, w2) [m].
+
+    The mode is the one the displacement implies: in contact when the
+    surface already reaches the midline (y_max ≥ H0, Eq. 19).
+    """
+    y = kn.new_state(w0[0], w0[1], fold.l)
+    geo = fold.geometry
+    _, y_max = kn.contact_point(y[kn.IV1], y[kn.IV2], geo.L, fold.L1, geo.a1, geo.a2)
+    y[kn.IMODE] = 1.0 if y_max >= fold.H0 else 0.0
+    return y
 
 
 def simulate(
