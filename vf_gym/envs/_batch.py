@@ -1,0 +1,500 @@
+"""Shared machinery of the single and the vector environments: a batch of N folds.
+
+:class:`FoldBatch` owns the preallocated per-row arrays of
+:mod:`vf_gym.envs.features`, validates the configuration, maps normalised
+actions to commands, resets rows (drawing tuning and target from each row's
+own generator, then running the pre-roll) and turns the core's output rows
+into observations, rewards and infos.  The single env is a batch of one; the
+vector env a batch of N.  Every per-row operation is either the numba core or
+an elementwise numpy expression, so a row's numbers do not depend on N.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass, field
+
+import numpy as np
+from gymnasium import spaces
+
+from .. import kernel as kn
+from ..aero import _GL_W, _GL_X, PROBE_OFFSET, shape_vector
+from ..params import FoldParams
+from ..simulate import fold_vector
+from . import features as ft
+
+SMOOTHING = {"hold": kn.SMOOTH_HOLD, "ramp": kn.SMOOTH_RAMP, "lag": kn.SMOOTH_LAG}
+OBS_MODES = ("features", "waveform")
+
+#: Reachable regular F0 band relative to f1 for the paper's tuning ratio
+#: f2/f1 = 1.05, measured with the core model over p in [0, 2.5] kPa and the
+#: default gap range (``benchmarks/measure_target_band.py``, docs/envs.md).
+TARGET_BAND_REL = (0.96, 1.075)
+
+#: names of the observation components (features mode), in order
+FEATURE_NAMES = ("f0", "pitch_error", "oq", "area_amplitude", "area_mean", "pressure_amplitude",
+                 "irregularity_period", "irregularity_amplitude", "phonating", "pressure", "gap",
+                 "target")
+FEATURE_LOW = np.array([0, -1, 0, 0, 0, 0, 0, 0, 0, -1, -1, -2], dtype=np.float64)
+FEATURE_HIGH = np.array([20, 1, 1, 10, 10, 20, 1, 1, 1, 1, 1, 2], dtype=np.float64)
+#: components that are measurements (observation noise applies to these)
+MEASURED = np.array([1, 1, 1, 1, 1, 1, 1, 1, 0, 0, 0, 0], dtype=bool)
+
+TERMINATION_REASONS = {kn.ST_NONFINITE: "nonfinite", kn.ST_V1_BOUND: "v1_bound",
+                       kn.ST_SLIDING: "sliding_contact"}
+
+
+def _check(name: str, ok: bool, value, valid: str) -> None:
+    if not ok:
+        raise ValueError(f"{name} = {value!r} is invalid; expected {valid}")
+
+
+def _num(name: str, value, lo: float | None = None, hi: float | None = None,
+         lo_open: bool = False, integer: bool = False) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} = {value!r} is not a number") from None
+    ok = math.isfinite(v)
+    if ok and lo is not None:
+        ok = v > lo if lo_open else v >= lo
+    if ok and hi is not None:
+        ok = v <= hi
+    if ok and integer:
+        ok = v == int(v)
+    if not ok:
+        left = "(" if lo_open else "["
+        raise ValueError(f"{name} = {value!r} is outside the valid range "
+                         f"{left}{'-inf' if lo is None else lo}, {'inf' if hi is None else hi}]")
+    return v
+
+
+def _pair(name: str, value, lo: float, hi: float) -> tuple[float, float]:
+    try:
+        a, b = (float(x) for x in value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} = {value!r} is not a pair of numbers") from None
+    if not (math.isfinite(a) and math.isfinite(b) and lo <= a < b <= hi):
+        raise ValueError(f"{name} = {value!r} is invalid; expected lo < hi inside [{lo}, {hi}]")
+    return a, b
+
+
+@dataclass
+class Config:
+    """Validated constructor arguments (documented in :class:`HoldPitchEnv`)."""
+
+    control_dt: float = 0.02
+    tau: float = 20e-6
+    p_range: tuple[float, float] = (0.0, 2500.0)
+    gap_range: tuple[float, float] = (0.18e-3, 0.6e-3)
+    smoothing: str = "lag"
+    t_smooth: float = 5e-3
+    f1: float = 100.0
+    f2: float = 105.0
+    randomize_tuning: bool = False
+    f1_range: tuple[float, float] = (90.0, 130.0)
+    ratio_range: tuple[float, float] = (1.03, 1.08)
+    tension: bool = False
+    tension_range: tuple[float, float] = (0.8, 2.4)
+    t_tension: float = 0.01
+    target_range: tuple[float, float] | None = None
+    target_schedule_every: int = 0
+    obs_mode: str = "features"
+    n_wave: int = 32
+    obs_noise: float = 0.0
+    action_delay: int = 0
+    pressure_drift: float = 0.0
+    drift_time: float = 0.5
+    init_p_lungs: float = 500.0
+    init_gap: float = 0.3e-3
+    preroll: float = 0.1
+    v1_max: float = 1.5
+    rec_every: int = 5
+    w_pitch: float = 1.0
+    e_max: float = 6.0
+    w_irregular: float = 1.0
+    w_rest: float = 1.0
+    w_action: float = 0.1
+    w_air: float = 0.5
+    loudness_target: float | None = None
+    w_loudness: float = 0.5
+    w_fail: float = 500.0
+    irr_threshold: float = 0.05
+    n_irr: int = 6
+    fold: FoldParams = field(default_factory=FoldParams)
+
+    def __post_init__(self) -> None:
+        self.control_dt = _num("control_dt", self.control_dt, 1e-3, 1.0)
+        self.tau = _num("tau", self.tau, 1e-6, 1e-4)
+        self.n_steps = int(round(self.control_dt / self.tau))
+        _check("control_dt", abs(self.n_steps * self.tau - self.control_dt) < 1e-9 * self.control_dt + 1e-12,
+               self.control_dt, "a whole multiple of tau")
+        self.p_range = _pair("p_range", self.p_range, 0.0, 2e4)
+        self.gap_range = _pair("gap_range", self.gap_range, 1e-6, 3e-3)
+        _check("smoothing", self.smoothing in SMOOTHING, self.smoothing, f"one of {tuple(SMOOTHING)}")
+        self.t_smooth = _num("t_smooth", self.t_smooth, 0.0, 10.0, lo_open=True)
+        self.f1 = _num("f1", self.f1, 10.0, 1000.0)
+        self.f2 = _num("f2", self.f2, self.f1, 2000.0, lo_open=True)
+        self.f1_range = _pair("f1_range", self.f1_range, 10.0, 1000.0)
+        self.ratio_range = _pair("ratio_range", self.ratio_range, 1.0 + 1e-6, 2.0)
+        self.tension_range = _pair("tension_range", self.tension_range, 0.1, 10.0)
+        self.t_tension = _num("t_tension", self.t_tension, 0.0, 10.0)
+        if self.target_range is not None:
+            self.target_range = _pair("target_range", self.target_range, 10.0, 5000.0)
+        self.target_schedule_every = int(_num("target_schedule_every", self.target_schedule_every,
+                                              0, 1e9, integer=True))
+        _check("obs_mode", self.obs_mode in OBS_MODES, self.obs_mode, f"one of {OBS_MODES}")
+        self.n_wave = int(_num("n_wave", self.n_wave, 2, 4096, integer=True))
+        self.obs_noise = _num("obs_noise", self.obs_noise, 0.0, 10.0)
+        self.action_delay = int(_num("action_delay", self.action_delay, 0, 100, integer=True))
+        self.pressure_drift = _num("pressure_drift", self.pressure_drift, 0.0, 1e4)
+        self.drift_time = _num("drift_time", self.drift_time, 0.0, 1e4, lo_open=True)
+        self.init_p_lungs = _num("init_p_lungs", self.init_p_lungs, *self.p_range)
+        self.init_gap = _num("init_gap", self.init_gap, *self.gap_range)
+        self.preroll = _num("preroll", self.preroll, 0.0, 10.0)
+        self.v1_max = _num("v1_max", self.v1_max, 0.0, 1.85, lo_open=True)
+        self.rec_every = int(_num("rec_every", self.rec_every, 1, self.n_steps, integer=True))
+        for name in ("w_pitch", "e_max", "w_irregular", "w_rest", "w_action", "w_air", "w_loudness", "w_fail"):
+            setattr(self, name, _num(name, getattr(self, name), 0.0, 1e6))
+        if self.loudness_target is not None:
+            self.loudness_target = _num("loudness_target", self.loudness_target, 0.0, 1e-3, lo_open=True)
+        self.irr_threshold = _num("irr_threshold", self.irr_threshold, 0.0, 10.0, lo_open=True)
+        self.n_irr = int(_num("n_irr", self.n_irr, 3, ft.NC, integer=True))
+        _check("fold", isinstance(self.fold, FoldParams), self.fold, "a vf_gym.FoldParams")
+        self.n_act = 3 if self.tension else 2
+        self.n_pre = int(math.ceil(self.preroll / self.control_dt - 1e-9))
+
+    # ------------------------------------------------------------ derived
+    def global_settings(self) -> np.ndarray:
+        gs = np.zeros(ft.NG)
+        gs[ft.G_TAU] = self.tau
+        gs[ft.G_NSTEPS] = self.n_steps
+        gs[ft.G_REC] = self.rec_every
+        gs[ft.G_SMOOTH] = SMOOTHING[self.smoothing]
+        gs[ft.G_TSMOOTH] = self.t_smooth
+        gs[ft.G_TTENSION] = self.t_tension
+        gs[ft.G_NACT] = self.n_act
+        gs[ft.G_NIRR] = self.n_irr
+        gs[ft.G_IRR_THR] = self.irr_threshold
+        gs[ft.G_PHON_AREA] = 0.05e-6  # 0.05 mm^2 peak-to-peak area over a step
+        gs[ft.G_W_PITCH] = self.w_pitch
+        gs[ft.G_E_MAX] = self.e_max
+        gs[ft.G_W_IRR] = self.w_irregular
+        gs[ft.G_W_REST] = self.w_rest
+        gs[ft.G_W_ACT] = self.w_action
+        gs[ft.G_W_AIR] = self.w_air
+        gs[ft.G_W_AMP] = self.w_loudness
+        return gs
+
+    def target_band(self, f1: float) -> tuple[float, float]:
+        """Default target band [Hz] for a fold of first natural frequency f1 [Hz]."""
+        if self.target_range is not None:
+            return self.target_range
+        lo, hi = TARGET_BAND_REL
+        if self.tension:
+            lo, hi = lo * self.tension_range[0], hi * self.tension_range[1]
+        return lo * f1, hi * f1
+
+    def obs_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        lo, hi = list(FEATURE_LOW), list(FEATURE_HIGH)
+        if self.tension:
+            lo.append(-1.0)
+            hi.append(1.0)
+        if self.obs_mode == "waveform":
+            lo += [0.0] * self.n_wave + [-20.0] * self.n_wave
+            hi += [10.0] * self.n_wave + [20.0] * self.n_wave
+        return np.array(lo), np.array(hi)
+
+    def spaces(self) -> tuple[spaces.Box, spaces.Box]:
+        lo, hi = self.obs_bounds()
+        obs = spaces.Box(lo.astype(np.float32), hi.astype(np.float32), dtype=np.float32)
+        act = spaces.Box(-1.0, 1.0, shape=(self.n_act,), dtype=np.float32)
+        return act, obs
+
+
+class FoldBatch:
+    """N folds stepped together by the numba core (see the module docstring)."""
+
+    def __init__(self, cfg: Config, n: int):
+        self.cfg = cfg
+        self.n = n
+        self.n_rec = cfg.n_steps // cfg.rec_every + 1
+        # events per step: <= 3 per cycle; 4 kHz cycles would be far outside the model
+        self.n_ev = int(cfg.control_dt * 4000 * 3) + 64
+        self.a = ft.empty_rows(n, self.n_rec, self.n_ev)
+        self.gs = cfg.global_settings()
+        self.glx, self.glw = _GL_X, _GL_W
+        self.active = np.zeros(n, dtype=np.bool_)
+        self.folds: list[FoldParams] = [cfg.fold] * n
+        self.failed = np.zeros(n, dtype=np.int64)  # fatal status of a failed pre-roll
+        self.steps = np.zeros(n, dtype=np.int64)
+        self.drift = np.zeros(n)
+        self.delay: list[deque] = [deque() for _ in range(n)]
+        lo, hi = cfg.obs_bounds()
+        self.obs_lo, self.obs_hi = lo, hi
+        self.measured = np.zeros(len(lo), dtype=bool)
+        self.measured[:len(MEASURED)] = MEASURED
+        if cfg.obs_mode == "waveform":
+            self.measured[-2 * cfg.n_wave:] = True
+        self.wave_idx = np.linspace(0, self.n_rec - 2, cfg.n_wave).round().astype(np.int64)
+        # sigma_max constants: sigma = c * F^(1/3) (Eq. 34)
+        self.sigma_c = np.zeros(n)
+        self.fold_cache: dict[tuple[float, float], tuple] = {}
+
+    # ------------------------------------------------------------ mapping
+    def p_of(self, a):
+        lo, hi = self.cfg.p_range
+        return lo + (np.asarray(a) + 1.0) * 0.5 * (hi - lo)
+
+    def g_of(self, a):
+        lo, hi = self.cfg.gap_range
+        return lo + (np.asarray(a) + 1.0) * 0.5 * (hi - lo)
+
+    def s_of(self, a):
+        lo, hi = self.cfg.tension_range
+        return lo + (np.asarray(a) + 1.0) * 0.5 * (hi - lo)
+
+    @staticmethod
+    def norm(v, rng):
+        lo, hi = rng
+        return 2.0 * (np.asarray(v) - lo) / (hi - lo) - 1.0
+
+    # ------------------------------------------------------------ reset
+    def _fold_rows(self, f1: float, f2: float):
+        key = (f1, f2)
+        if key not in self.fold_cache:
+            cfg = self.cfg
+            fold = cfg.fold.with_(f1=f1, f2=f2)
+            fv = fold_vector(fold, v1_max=cfg.v1_max)
+            geo = fold.geometry
+            par = np.zeros(ft.NPAR)
+            par[ft.P_L], par[ft.P_H], par[ft.P_L1], par[ft.P_LL] = geo.L, geo.h, fold.L1, fold.l
+            par[ft.P_A1], par[ft.P_A2], par[ft.P_XP] = geo.a1, geo.a2, geo.L - PROBE_OFFSET
+            par[ft.P_K0:ft.P_K0 + 4] = fv[kn.F_K:kn.F_K + 4]
+            par[ft.P_F1], par[ft.P_F2] = f1, f2
+            par[ft.P_DF1], par[ft.P_DF2] = fold.tuning.df1, fold.tuning.df2
+            c = fold.contact
+            r = geo.apex_radius
+            # sigma = 3F/(2 pi R^2), R = (0.75 r (1 - nu^2) F / E)^(1/3)
+            k = 0.75 * r * (1.0 - c.mu_H ** 2) / c.E
+            sig_c = 3.0 / (2.0 * math.pi * k ** (2.0 / 3.0))
+            if len(self.fold_cache) > 256:
+                self.fold_cache.clear()
+            self.fold_cache[key] = (fold, fv, par, sig_c)
+        return self.fold_cache[key]
+
+    def reset_rows(self, rows, rngs, options_list) -> None:
+        """Reset ``rows`` (drawing from ``rngs[i]``) and run their pre-roll together."""
+        cfg = self.cfg
+        A = self.a
+        for i, rng, opts in zip(rows, rngs, options_list):
+            opts = dict(opts or {})
+            known = {"target", "f1", "f2", "p_lungs", "gap", "tension"}
+            unknown = set(opts) - known
+            if unknown:
+                raise ValueError(f"options = {sorted(unknown)!r} are unknown; expected keys among {sorted(known)}")
+            if cfg.randomize_tuning:
+                f1 = float(rng.uniform(*cfg.f1_range))
+                f2 = f1 * float(rng.uniform(*cfg.ratio_range))
+            else:
+                f1, f2 = cfg.f1, cfg.f2
+            if "f1" in opts:
+                f1 = _num("options['f1']", opts["f1"], 10.0, 1000.0)
+                if "f2" not in opts:
+                    f2 = f1 * cfg.f2 / cfg.f1
+            if "f2" in opts:
+                f2 = _num("options['f2']", opts["f2"], f1, 2000.0, lo_open=True)
+            band = cfg.target_band(f1)
+            target = float(np.exp(rng.uniform(math.log(band[0]), math.log(band[1]))))
+            if "target" in opts:
+                target = _num("options['target']", opts["target"], 10.0, 5000.0)
+            p0 = _num("options['p_lungs']", opts.get("p_lungs", cfg.init_p_lungs), *cfg.p_range)
+            g0 = _num("options['gap']", opts.get("gap", cfg.init_gap), *cfg.gap_range)
+            s0 = 1.0
+            if cfg.tension:
+                s0 = _num("options['tension']", opts.get("tension", 1.0), *cfg.tension_range)
+            fold, fv, par, sig_c = self._fold_rows(f1, f2)
+            self.folds[i] = fold
+            self.sigma_c[i] = sig_c
+            A["FV"][i] = fv
+            A["PAR"][i] = par
+            A["PAR"][i, ft.P_TARGET] = target
+            A["PAR"][i, ft.P_AMP_TARGET] = cfg.loudness_target or 0.0
+            A["Y"][i] = kn.new_state(0.1e-3, 0.1e-3, fold.l)
+            sh = shape_vector(fold, g0)
+            A["SHA"][i] = sh
+            A["SHB"][i] = sh
+            A["SCR"][i] = 0.0
+            ft.reset_tracker(A["TRK"][i])
+            c = A["CTRL"][i]
+            c[:] = 0.0
+            c[ft.C_PCUR] = c[ft.C_PCMD] = p0
+            c[ft.C_GCUR] = c[ft.C_GCMD] = g0
+            c[ft.C_SCUR] = 1.0
+            c[ft.C_SCMD] = s0
+            a0 = [float(self.norm(p0, cfg.p_range)), float(self.norm(g0, cfg.gap_range)),
+                  float(self.norm(s0, cfg.tension_range)) if cfg.tension else 0.0]
+            c[ft.C_A0:ft.C_A0 + 3] = a0
+            c[ft.C_PA0:ft.C_PA0 + 3] = a0
+            if s0 != 1.0:
+                ft._set_tension(A["FV"][i], A["PAR"][i], s0)
+                c[ft.C_SCUR] = s0
+            self.failed[i] = 0
+            self.steps[i] = 0
+            self.drift[i] = 0.0
+            self.delay[i] = deque([np.array(a0[:cfg.n_act])] * cfg.action_delay)
+        active = np.zeros(self.n, dtype=np.bool_)
+        active[list(rows)] = True
+        for _ in range(max(cfg.n_pre, 1)):
+            self._run(active)
+        st = A["OUT"][:, ft.O_STATUS].astype(np.int64)
+        for i in rows:
+            self.failed[i] = st[i] & kn.FATAL
+            A["CTRL"][i, ft.C_PA0:ft.C_PA0 + 3] = A["CTRL"][i, ft.C_A0:ft.C_A0 + 3]
+
+    def _run(self, active) -> None:
+        A = self.a
+        fn = ft.step_rows if self.n == 1 else ft.step_batch
+        fn(A["Y"], A["FV"], A["PAR"], A["CTRL"], A["SHA"], A["SHB"], A["SCR"], A["TR"], A["EV"],
+           A["TRK"], self.glx, self.glw, self.gs, A["OUT"], active)
+
+    # ------------------------------------------------------------ step
+    def set_actions(self, actions: np.ndarray, rows, rngs) -> None:
+        """Validated actions [N, n_act] (NaN/inf already rejected) -> commands of ``rows``."""
+        cfg = self.cfg
+        act = np.clip(actions, -1.0, 1.0)
+        if cfg.action_delay:
+            eff = np.empty_like(act)
+            for i in rows:
+                q = self.delay[i]
+                q.append(act[i].copy())
+                eff[i] = q.popleft()
+            act = eff
+        C = self.a["CTRL"]
+        r = rows
+        C[r, ft.C_A0:ft.C_A0 + cfg.n_act] = act[r]
+        p = self.p_of(act[r, 0])
+        if cfg.pressure_drift > 0.0:
+            k = math.exp(-cfg.control_dt / cfg.drift_time)
+            sd = cfg.pressure_drift * math.sqrt(1.0 - k * k)
+            for i in rows:
+                self.drift[i] = self.drift[i] * k + sd * rngs[i].standard_normal()
+            p = np.clip(p + self.drift[r], *cfg.p_range)
+        C[r, ft.C_PCMD] = p
+        C[r, ft.C_GCMD] = self.g_of(act[r, 1])
+        if cfg.tension:
+            C[r, ft.C_SCMD] = self.s_of(act[r, 2])
+        if cfg.target_schedule_every:
+            for i in rows:
+                self.steps[i] += 1
+                if self.steps[i] % cfg.target_schedule_every == 0:
+                    band = cfg.target_band(self.a["PAR"][i, ft.P_F1])
+                    self.a["PAR"][i, ft.P_TARGET] = float(
+                        np.exp(rngs[i].uniform(math.log(band[0]), math.log(band[1]))))
+
+    def step(self, active) -> np.ndarray:
+        """Run the core on ``active`` rows; returns the fatal status per row (0 = fine)."""
+        pre = self.failed.copy()
+        self.failed[:] = 0
+        self._run(active)
+        st = self.a["OUT"][:, ft.O_STATUS].astype(np.int64) & kn.FATAL
+        return np.where(pre != 0, pre, st)
+
+    # ------------------------------------------------------------ outputs
+    def observations(self, rngs=None, rows=None) -> np.ndarray:
+        """Observation rows [N, dim] float32 (noise drawn from rngs[i] for i in rows)."""
+        cfg = self.cfg
+        O = self.a["OUT"]
+        C = self.a["CTRL"]
+        P = self.a["PAR"]
+        cols = [O[:, ft.O_F0] / 100.0, O[:, ft.O_ERR_ST] / 12.0, O[:, ft.O_OQ],
+                O[:, ft.O_SAMP] * 1e5, O[:, ft.O_SMEAN] * 1e5, O[:, ft.O_PAMP] * 1e-3,
+                O[:, ft.O_IRRT], O[:, ft.O_IRRA], O[:, ft.O_PHON],
+                self.norm(C[:, ft.C_PCUR], cfg.p_range), self.norm(C[:, ft.C_GCUR], cfg.gap_range),
+                np.log2(P[:, ft.P_TARGET] / 100.0)]
+        if cfg.tension:
+            cols.append(self.norm(C[:, ft.C_SCUR], cfg.tension_range))
+        obs = np.column_stack(cols)
+        if cfg.obs_mode == "waveform":
+            tr = self.a["TR"][:, self.wave_idx]
+            obs = np.concatenate([obs, tr[:, :, kn.TR_S] * 1e5, tr[:, :, kn.TR_P] * 1e-3], axis=1)
+        if cfg.obs_noise > 0.0 and rngs is not None:
+            for i in rows:
+                noise = rngs[i].standard_normal(obs.shape[1]) * cfg.obs_noise
+                obs[i] += noise * self.measured
+        obs = np.nan_to_num(obs, nan=0.0, posinf=0.0, neginf=0.0)
+        np.clip(obs, self.obs_lo, self.obs_hi, out=obs)
+        return obs.astype(np.float32)
+
+    def info_row(self, i: int, fatal: int) -> dict:
+        O = self.a["OUT"][i]
+        reason = "none"
+        if fatal:
+            for bit, name in TERMINATION_REASONS.items():  # first bit wins, as in info_arrays
+                if fatal & bit:
+                    reason = name
+                    break
+        fh = O[ft.O_FHMAX]
+        return {
+            "f0_hz": float(O[ft.O_F0]),
+            "target_hz": float(self.a["PAR"][i, ft.P_TARGET]),
+            "pitch_error_st": float(O[ft.O_ERR_ST]),
+            "oq": float(O[ft.O_OQ]),
+            "regime": ft.REGIME_NAMES[int(O[ft.O_REGIME])],
+            "phonating": bool(O[ft.O_PHON] > 0.5),
+            "irregularity": float(max(O[ft.O_IRRT], O[ft.O_IRRA])),
+            "p_lungs_pa": float(O[ft.O_PB]),
+            "gap_mm": float(O[ft.O_GB] * 1e3),
+            "tension": float(O[ft.O_SB]),
+            "q_lps": float(O[ft.O_Q] * 1e3),
+            "area_amplitude_mm2": float(O[ft.O_SAMP] * 1e6),
+            "sigma_max_pa": float(self.sigma_c[i] * np.cbrt(fh)) if fh > 0 else 0.0,
+            "contact_fraction": float(O[ft.O_CONTACT]),
+            "reward_pitch": float(O[ft.O_R_PITCH]),
+            "reward_irregular": float(O[ft.O_R_IRR]),
+            "reward_rest": float(O[ft.O_R_REST]),
+            "reward_action": float(O[ft.O_R_ACT]),
+            "reward_air": float(O[ft.O_R_AIR]),
+            "reward_loudness": float(O[ft.O_R_AMP]),
+            "termination_reason": reason,
+            "kernel_status": int(O[ft.O_STATUS]),
+        }
+
+    def info_arrays(self, fatal: np.ndarray) -> dict:
+        """The infos of all rows as Gymnasium vector infos (arrays plus ``_key`` masks)."""
+        O = self.a["OUT"]
+        fatal = np.asarray(fatal, dtype=np.int64)
+        reason = np.full(self.n, "none", dtype=object)
+        for bit, name in reversed(list(TERMINATION_REASONS.items())):
+            reason[(fatal & bit) != 0] = name
+        fh = O[:, ft.O_FHMAX]
+        sig = np.where(fh > 0, self.sigma_c * np.cbrt(np.maximum(fh, 0.0)), 0.0)
+        d = {
+            "f0_hz": O[:, ft.O_F0].copy(),
+            "target_hz": self.a["PAR"][:, ft.P_TARGET].copy(),
+            "pitch_error_st": O[:, ft.O_ERR_ST].copy(),
+            "oq": O[:, ft.O_OQ].copy(),
+            "regime": np.array(ft.REGIME_NAMES, dtype=object)[O[:, ft.O_REGIME].astype(np.int64)],
+            "phonating": O[:, ft.O_PHON] > 0.5,
+            "irregularity": np.maximum(O[:, ft.O_IRRT], O[:, ft.O_IRRA]),
+            "p_lungs_pa": O[:, ft.O_PB].copy(),
+            "gap_mm": O[:, ft.O_GB] * 1e3,
+            "tension": O[:, ft.O_SB].copy(),
+            "q_lps": O[:, ft.O_Q] * 1e3,
+            "area_amplitude_mm2": O[:, ft.O_SAMP] * 1e6,
+            "sigma_max_pa": sig,
+            "contact_fraction": O[:, ft.O_CONTACT].copy(),
+            "reward_pitch": O[:, ft.O_R_PITCH].copy(),
+            "reward_irregular": O[:, ft.O_R_IRR].copy(),
+            "reward_rest": O[:, ft.O_R_REST].copy(),
+            "reward_action": O[:, ft.O_R_ACT].copy(),
+            "reward_air": O[:, ft.O_R_AIR].copy(),
+            "reward_loudness": O[:, ft.O_R_AMP].copy(),
+            "termination_reason": reason,
+            "kernel_status": O[:, ft.O_STATUS].astype(np.int64),
+        }
+        mask = np.ones(self.n, dtype=np.bool_)
+        for k in list(d):
+            d["_" + k] = mask
+        return d

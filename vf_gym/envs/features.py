@@ -1,0 +1,392 @@
+"""The environments' numba core: one kernel call per control step plus a streaming cycle tracker.
+
+Everything the environments compute per control step happens in
+:func:`step_row`, a plain ``@njit`` function over float64 rows, so that
+
+* the single env (:func:`step_row` on its one row) and the native vector env
+  (:func:`step_batch`, ``prange`` over the same function) give bit-identical
+  trajectories;
+* Python runs once per control step, never once per sub-step;
+* nothing is a jitclass, so the environments pickle.
+
+Per control step :func:`step_row`
+
+1. computes the end values (p_b, g_b, tension s_b) of the smoothed commands
+   (hold / linear ramp / first-order lag, see :mod:`vf_gym.kernel`),
+2. updates the aerodynamic shape coefficients at g_b (and, for the tension
+   variant, the stiffness and damping of the fold vector at s_b),
+3. advances the kernel by ``n_steps`` RK4 sub-steps in one call,
+4. feeds the kernel's exact events (closings, openings, cycle markers) into a
+   streaming cycle tracker (ring buffer of the last :data:`NC` cycles) and the
+   step's trace into the waveform features,
+5. writes the features, the physical quantities and the reward terms into the
+   ``out`` row (layout ``O_*`` below).
+
+Cycle tracker (``trk`` row, layout ``K_*``): a cycle runs from one cycle
+marker (maximum of V2) to the next; its period T, its maximum glottal area
+S_max (from the marker), its maximum Hertz force, and its open quotient OQ =
+open time / T from the exact switch instants.
+
+Irregularity (calibrated in ``benchmarks/calibrate_irregularity.py``, numbers
+in ``docs/envs.md``): over the last ``n_irr`` (= 6) cycles, each interior
+cycle is compared with the mean of its two neighbours (a second difference),
+
+    irr_T = mean_i |T_i − (T_{i−1} + T_{i+1})/2| / mean(T),
+
+and the same for S_max (irr_A).  A smooth drift of period or amplitude after a
+change of the commands (an agent's own action) has small second differences,
+while chaos and subharmonics (period 2: every cycle differs from both its
+neighbours) have large ones.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from .. import kernel as kn
+from ..aero import shape_coefficients
+
+# ------------------------------------------------------------------ layouts
+#: cycles kept in the tracker's ring buffer
+NC = 8
+# tracker row
+K_NCYC, K_TMARK, K_OPENACC, K_HEAD = 0, 1, 2, 3
+K_RING = 8
+C_T, C_SMAX, C_OQ, C_FH = 0, 1, 2, 3
+NCF = 4
+NTRK = K_RING + NC * NCF
+
+# per-row parameters (constant within an episode)
+(P_L, P_H, P_L1, P_LL, P_A1, P_A2, P_XP,  # geometry for aero.shape_coefficients
+ P_K0, P_K1, P_K2, P_K3,  # stiffness matrix at tension 1 (row-major)
+ P_F1, P_F2, P_DF1, P_DF2,  # tuning at tension 1 [Hz]
+ P_TARGET,  # target F0 [Hz]
+ P_AMP_TARGET,  # loudness (area amplitude) target [m^2]; <= 0: none
+ ) = range(17)
+NPAR = 17
+
+# control row
+(C_PCUR, C_GCUR, C_SCUR,  # smoothed values at the end of the previous step
+ C_PCMD, C_GCMD, C_SCMD,  # commands of this step (set by Python)
+ C_A0, C_A1, C_A2,  # normalised action of this step
+ C_PA0, C_PA1, C_PA2,  # normalised action of the previous step
+ ) = range(12)
+NCTRL = 12
+
+# global settings (one array for all rows)
+(G_TAU, G_NSTEPS, G_REC, G_SMOOTH, G_TSMOOTH, G_TTENSION, G_NACT, G_NIRR,
+ G_IRR_THR, G_PHON_AREA,
+ G_W_PITCH, G_E_MAX, G_W_IRR, G_W_REST, G_W_ACT, G_W_AIR, G_W_AMP) = range(17)
+NG = 17
+
+# output row
+(O_F0, O_ERR_ST, O_OQ, O_SAMP, O_SMEAN, O_PAMP, O_IRRT, O_IRRA, O_PHON, O_CONTACT,
+ O_FHMAX, O_Q, O_REGIME, O_STATUS, O_NREC, O_NEV, O_SMAX,
+ O_R_PITCH, O_R_IRR, O_R_REST, O_R_ACT, O_R_AIR, O_R_AMP, O_REWARD,
+ O_PB, O_GB, O_SB, O_V1) = range(28)
+NOUT = 28
+
+REGIME_REST, REGIME_REGULAR, REGIME_IRREGULAR = 0, 1, 2
+REGIME_NAMES = ("rest", "regular", "irregular")
+
+
+@njit(cache=True)
+def _end_value(a, cmd, kind, t_smooth, span):
+    """Value at the end of a call of a command smoothed from a (hold/ramp reach cmd)."""
+    if kind == kn.SMOOTH_LAG:
+        return cmd + (a - cmd) * math.exp(-span / t_smooth)
+    return cmd
+
+
+@njit(cache=True)
+def _set_tension(fv, par, s):
+    """Fold vector at tension s: natural frequencies × s, bandwidths fixed in Hz.
+
+    K = s² K(1) (the tuned springs scale with λ = ω²); B = ε1 M + ε2 K with the
+    Rayleigh coefficients of (s f1, s f2, df1, df2), as in
+    :func:`vf_gym.structure.structure` with ``stiffness_scale = s``.
+    """
+    s2 = s * s
+    for i in range(4):
+        fv[kn.F_K + i] = s2 * par[P_K0 + i]
+    w1 = 2.0 * math.pi * s * par[P_F1]
+    w2 = 2.0 * math.pi * s * par[P_F2]
+    z1 = par[P_DF1] / (2.0 * s * par[P_F1])
+    z2 = par[P_DF2] / (2.0 * s * par[P_F2])
+    # [[1/(2w1), w1/2], [1/(2w2), w2/2]] [e1, e2] = [z1, z2]
+    a11, a12, a21, a22 = 0.5 / w1, 0.5 * w1, 0.5 / w2, 0.5 * w2
+    det = a11 * a22 - a12 * a21
+    e1 = (z1 * a22 - a12 * z2) / det
+    e2 = (a11 * z2 - a21 * z1) / det
+    for i in range(4):
+        fv[kn.F_B + i] = e1 * fv[kn.F_M + i] + e2 * fv[kn.F_K + i]
+
+
+@njit(cache=True)
+def _irregularity(trk, col, m):
+    """Mean |x_i − (x_{i−1} + x_{i+1})/2| / mean(x) over the last m cycles of column col."""
+    n = int(trk[K_NCYC])
+    if m > n:
+        m = n
+    if m < 3:
+        return 0.0
+    head = int(trk[K_HEAD])  # next slot to write; last written is head - 1
+    s = 0.0
+    d = 0.0
+    xm = 0.0
+    xp = 0.0
+    for j in range(m):
+        idx = (head - m + j) % NC
+        x = trk[K_RING + idx * NCF + col]
+        s += x
+        if j >= 2:
+            d += abs(xp - 0.5 * (xm + x))
+        xm = xp
+        xp = x
+    mean = s / m
+    if mean <= 0.0:
+        return 0.0
+    return d / (m - 2) / mean
+
+
+@njit(cache=True)
+def _last_mean(trk, col, m):
+    n = int(trk[K_NCYC])
+    if m > n:
+        m = n
+    if m < 1:
+        return 0.0
+    head = int(trk[K_HEAD])
+    s = 0.0
+    for j in range(m):
+        s += trk[K_RING + ((head - 1 - j) % NC) * NCF + col]
+    return s / m
+
+
+@njit(cache=True)
+def _last_max(trk, col, m):
+    n = int(trk[K_NCYC])
+    if m > n:
+        m = n
+    head = int(trk[K_HEAD])
+    s = 0.0
+    for j in range(m):
+        v = trk[K_RING + ((head - 1 - j) % NC) * NCF + col]
+        if v > s:
+            s = v
+    return s
+
+
+@njit(cache=True)
+def reset_tracker(trk):
+    for i in range(trk.shape[0]):
+        trk[i] = 0.0
+    trk[K_TMARK] = -1.0
+
+
+@njit(cache=True)
+def step_row(y, fv, par, ctrl, sha, shb, scratch, trace, events, trk, glx, glw, gs, out):
+    """One control step of one fold (see the module docstring). Returns the kernel status."""
+    tau = gs[G_TAU]
+    n_steps = int(gs[G_NSTEPS])
+    rec = int(gs[G_REC])
+    kind = int(gs[G_SMOOTH])
+    span = n_steps * tau
+    # 1. end values of the smoothed commands
+    p_a = ctrl[C_PCUR]
+    g_a = ctrl[C_GCUR]
+    p_b = _end_value(p_a, ctrl[C_PCMD], kind, gs[G_TSMOOTH], span)
+    g_b = _end_value(g_a, ctrl[C_GCMD], kind, gs[G_TSMOOTH], span)
+    s_a = ctrl[C_SCUR]
+    s_b = s_a
+    if gs[G_TTENSION] > 0.0:
+        s_b = ctrl[C_SCMD] + (s_a - ctrl[C_SCMD]) * math.exp(-span / gs[G_TTENSION])
+    else:
+        s_b = ctrl[C_SCMD]
+    # 2. coefficients at the end values
+    if g_b != g_a:
+        shape_coefficients(par[P_L], par[P_H], par[P_L1], par[P_LL], par[P_A1], par[P_A2], g_b,
+                           par[P_XP], glx, glw, shb)
+    else:
+        for i in range(48):
+            shb[i] = sha[i]
+    if s_b != s_a:
+        _set_tension(fv, par, s_b)
+    # 3. the kernel
+    mode0 = y[kn.IMODE]
+    t0 = y[kn.ITIME]
+    status, nrec, nev = kn.advance(y, fv, sha, shb, p_a, p_b, g_a, g_b, kind, gs[G_TSMOOTH],
+                                   tau, n_steps, rec, trace, events, scratch)
+    t1 = y[kn.ITIME]
+    # 4. events -> tracker
+    mode = mode0
+    t_last = t0
+    closed = 0.0
+    fh_step = 0.0
+    for k in range(nev):
+        te = events[k, 0]
+        kd = events[k, 1]
+        if mode < 0.5:
+            trk[K_OPENACC] += te - t_last
+        else:
+            closed += te - t_last
+        t_last = te
+        if kd == kn.EV_CLOSE:
+            mode = 1.0
+        elif kd == kn.EV_OPEN:
+            mode = 0.0
+        else:
+            if trk[K_TMARK] >= 0.0:
+                T = te - trk[K_TMARK]
+                if T > 0.0:
+                    head = int(trk[K_HEAD])
+                    o = K_RING + head * NCF
+                    trk[o + C_T] = T
+                    trk[o + C_SMAX] = events[k, 2]
+                    oq = trk[K_OPENACC] / T
+                    trk[o + C_OQ] = min(max(oq, 0.0), 1.0)
+                    trk[o + C_FH] = events[k, 3]
+                    trk[K_HEAD] = (head + 1) % NC
+                    trk[K_NCYC] += 1.0
+                    if events[k, 3] > fh_step:
+                        fh_step = events[k, 3]
+            trk[K_TMARK] = te
+            trk[K_OPENACC] = 0.0
+    if mode < 0.5:
+        trk[K_OPENACC] += t1 - t_last
+    else:
+        closed += t1 - t_last
+    # 5. features
+    smin = 1e300
+    smax = 0.0
+    ssum = 0.0
+    pmin = 1e300
+    pmax = -1e300
+    for r in range(nrec):
+        sv = trace[r, kn.TR_S]
+        pv = trace[r, kn.TR_P]
+        ssum += sv
+        if sv < smin:
+            smin = sv
+        if sv > smax:
+            smax = sv
+        if pv < pmin:
+            pmin = pv
+        if pv > pmax:
+            pmax = pv
+    if nrec > 0:
+        out[O_SAMP] = smax - smin
+        out[O_SMEAN] = ssum / nrec
+        out[O_PAMP] = pmax - pmin
+        out[O_SMAX] = smax
+    else:
+        out[O_SAMP] = 0.0
+        out[O_SMEAN] = 0.0
+        out[O_PAMP] = 0.0
+        out[O_SMAX] = 0.0
+    ncyc = int(trk[K_NCYC])
+    tlast = _last_mean(trk, C_T, 1)
+    recent = trk[K_TMARK] >= 0.0 and (t1 - trk[K_TMARK]) < max(2.5 * tlast, 0.005)
+    phon = ncyc >= 3 and recent and out[O_SAMP] > gs[G_PHON_AREA]
+    nirr = int(gs[G_NIRR])
+    out[O_IRRT] = _irregularity(trk, C_T, nirr)
+    out[O_IRRA] = _irregularity(trk, C_SMAX, nirr)
+    if phon:
+        tm = _last_mean(trk, C_T, 4)
+        f0 = 1.0 / tm
+        out[O_F0] = f0
+        err = 12.0 * math.log2(f0 / par[P_TARGET])
+        out[O_ERR_ST] = min(max(err, -12.0), 12.0)
+        out[O_OQ] = _last_mean(trk, C_OQ, 4)
+        out[O_PHON] = 1.0
+        irr = max(out[O_IRRT], out[O_IRRA])
+        out[O_REGIME] = REGIME_IRREGULAR if irr > gs[G_IRR_THR] else REGIME_REGULAR
+    else:
+        out[O_F0] = 0.0
+        out[O_ERR_ST] = -12.0
+        out[O_OQ] = 0.0
+        out[O_PHON] = 0.0
+        out[O_REGIME] = REGIME_REST
+    out[O_CONTACT] = min(max(closed / span, 0.0), 1.0) if t1 > t0 else 0.0
+    out[O_FHMAX] = _last_max(trk, C_FH, 4) if phon else fh_step
+    H0 = fv[kn.F_amax] + g_b
+    U0 = kn.inlet_velocity(p_b, H0, fv[kn.F_aL], fv[kn.F_rho])
+    q = 2.0 * H0 * par[P_H] * U0
+    out[O_Q] = q
+    out[O_STATUS] = status
+    out[O_NREC] = nrec
+    out[O_NEV] = nev
+    out[O_PB] = p_b
+    out[O_GB] = g_b
+    out[O_SB] = s_b
+    out[O_V1] = y[kn.IV1]
+    # reward terms
+    if phon:
+        out[O_R_PITCH] = -gs[G_W_PITCH] * min(abs(out[O_ERR_ST]), gs[G_E_MAX])
+        out[O_R_IRR] = -gs[G_W_IRR] if out[O_REGIME] == REGIME_IRREGULAR else 0.0
+        out[O_R_REST] = 0.0
+    else:
+        out[O_R_PITCH] = -gs[G_W_PITCH] * gs[G_E_MAX]
+        out[O_R_IRR] = 0.0
+        out[O_R_REST] = -gs[G_W_REST]
+    da = 0.0
+    nact = int(gs[G_NACT])
+    for i in range(nact):
+        d = ctrl[C_A0 + i] - ctrl[C_PA0 + i]
+        da += d * d
+    out[O_R_ACT] = -gs[G_W_ACT] * da / nact
+    out[O_R_AIR] = -gs[G_W_AIR] * q * 1e3
+    if par[P_AMP_TARGET] > 0.0:
+        amp = max(out[O_SAMP], 1e-9)
+        out[O_R_AMP] = -gs[G_W_AMP] * min(abs(math.log2(amp / par[P_AMP_TARGET])), 2.0)
+    else:
+        out[O_R_AMP] = 0.0
+    out[O_REWARD] = (out[O_R_PITCH] + out[O_R_IRR] + out[O_R_REST] + out[O_R_ACT]
+                     + out[O_R_AIR] + out[O_R_AMP])
+    # 6. carry the smoothed values and coefficients over
+    for i in range(48):
+        sha[i] = shb[i]
+    ctrl[C_PCUR] = p_b
+    ctrl[C_GCUR] = g_b
+    ctrl[C_SCUR] = s_b
+    for i in range(3):
+        ctrl[C_PA0 + i] = ctrl[C_A0 + i]
+    return status
+
+
+@njit(cache=True, parallel=True)
+def step_batch(Y, FV, PAR, CTRL, SHA, SHB, SCR, TR, EV, TRK, glx, glw, gs, OUT, active):
+    """:func:`step_row` over the rows with ``active[i]`` in parallel."""
+    for i in prange(Y.shape[0]):
+        if active[i]:
+            step_row(Y[i], FV[i], PAR[i], CTRL[i], SHA[i], SHB[i], SCR[i], TR[i], EV[i], TRK[i],
+                     glx, glw, gs, OUT[i])
+
+
+@njit(cache=True)
+def step_rows(Y, FV, PAR, CTRL, SHA, SHB, SCR, TR, EV, TRK, glx, glw, gs, OUT, active):
+    """:func:`step_batch` without threads (for one row, where a parallel launch costs more)."""
+    for i in range(Y.shape[0]):
+        if active[i]:
+            step_row(Y[i], FV[i], PAR[i], CTRL[i], SHA[i], SHB[i], SCR[i], TR[i], EV[i], TRK[i],
+                     glx, glw, gs, OUT[i])
+
+
+def empty_rows(n: int, n_rec: int, n_ev: int) -> dict[str, np.ndarray]:
+    """Preallocated per-row arrays for n folds."""
+    return {
+        "Y": np.zeros((n, kn.NY)),
+        "FV": np.zeros((n, kn.NF)),
+        "PAR": np.zeros((n, NPAR)),
+        "CTRL": np.zeros((n, NCTRL)),
+        "SHA": np.zeros((n, 48)),
+        "SHB": np.zeros((n, 48)),
+        "SCR": np.zeros((n, 64)),
+        "TR": np.zeros((n, n_rec, kn.NTRACE)),
+        "EV": np.zeros((n, n_ev, kn.NEVENT)),
+        "TRK": np.zeros((n, NTRK)),
+        "OUT": np.zeros((n, NOUT)),
+    }

@@ -1,0 +1,252 @@
+"""``vf_gym/HoldPitch-v0`` and its variants: hold a target pitch with lung pressure and glottal gap."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from . import features as ft
+from ._batch import FEATURE_NAMES, Config, FoldBatch
+
+
+def check_action(action, n_act: int) -> np.ndarray:
+    """Actions as float64 [..., n_act]; NaN/inf or a wrong shape raise ValueError."""
+    a = np.asarray(action, dtype=np.float64)
+    if a.shape[-1:] != (n_act,):
+        raise ValueError(f"action has shape {a.shape}; expected (..., {n_act})")
+    if not np.all(np.isfinite(a)):
+        raise ValueError(f"action = {action!r} is not finite")
+    return a
+
+
+class HoldPitchEnv(gym.Env):
+    """Hold a target pitch with the two-mass vocal-fold model of Horáček, Šidlof & Švec (2005).
+
+    ## Description
+
+    The agent drives a self-oscillating vocal fold (the rigid-body model with
+    impact, Eq. 27 of the paper) as a speaker does: with the subglottal (lung)
+    pressure and the prephonatory glottal half-gap (adduction).  Each step
+    advances the numba model by one control interval (20 ms by default; the
+    kernel loops over the 20 µs RK4 sub-steps).  The agent sees what a voice
+    lab can measure, features of the glottal area S(t) and of the glottal
+    pressure p(t) over the recent cycles, and must hold a target F0 while
+    staying out of the chaotic and subharmonic regimes, without wasting air.
+
+    The reachable pitch of the paper's fold (f1/f2 = 100/105 Hz) is a narrow
+    band, about 96–108 Hz: pressure raises F0 by about 12 %, the gap moves
+    the border of the irregular region (narrow gaps are divergence-unstable
+    and chaotic at high pressure, wide gaps cost air).
+
+    Variants: ``vf_gym/HoldPitchRandomFold-v0`` (f1 and f2/f1 drawn per episode,
+    ``randomize_tuning=True``) and ``vf_gym/HoldPitchTension-v0`` (a third
+    action, the fold tension, ``tension=True``).
+
+    ## Action Space
+
+    ``Box(-1, 1, (2,), float32)`` (``(3,)`` with ``tension=True``); actions are
+    clipped to [-1, 1] and mapped linearly:
+
+    | Num | Action              | -1 maps to          | +1 maps to          | Unit |
+    |-----|---------------------|---------------------|---------------------|------|
+    | 0   | lung pressure P     | ``p_range[0]`` = 0  | ``p_range[1]`` = 2500 | Pa |
+    | 1   | glottal half-gap g  | ``gap_range[0]`` = 0.18e-3 | ``gap_range[1]`` = 0.6e-3 | m |
+    | 2   | tension s (only ``tension=True``) | ``tension_range[0]`` = 0.8 | ``tension_range[1]`` = 2.4 | - (× natural frequencies) |
+
+    Commands are smoothed within the step (``smoothing``): ``"lag"`` (default,
+    first-order lag with time constant ``t_smooth`` = 5 ms, continuous across
+    steps), ``"ramp"`` (linear from the previous to the new command over the
+    step) or ``"hold"`` (a jump at the step boundary).  Tension follows a
+    first-order lag of time constant ``t_tension`` (10 ms) evaluated once per
+    step and held within it (the kernel holds the stiffness within a call).
+    NaN or infinite actions raise ``ValueError``.
+
+    ## Observation Space
+
+    ``Box(float32)`` of the features below (``obs_mode="features"``):
+
+    | Num | Observation | Unit | Min | Max |
+    |-----|-------------|------|-----|-----|
+    | 0 | F0 = 1/(mean of the last 4 periods); 0 when not phonating | 100 Hz | 0 | 20 |
+    | 1 | pitch error 12 log2(F0/target), clipped; -1 when not phonating | 12 semitones | -1 | 1 |
+    | 2 | open quotient, mean of the last 4 cycles; 0 when not phonating | - | 0 | 1 |
+    | 3 | glottal-area amplitude (max − min of S over the step) | 10 mm² | 0 | 10 |
+    | 4 | mean glottal area over the step | 10 mm² | 0 | 10 |
+    | 5 | glottal-pressure amplitude (max − min of p over the step) | kPa | 0 | 20 |
+    | 6 | period irregularity irr_T (second differences, last 6 cycles) | - | 0 | 1 |
+    | 7 | amplitude irregularity irr_A (same on the cycle's max S) | - | 0 | 1 |
+    | 8 | phonating flag | - | 0 | 1 |
+    | 9 | current (smoothed) lung pressure, normalised like action 0 | - | -1 | 1 |
+    | 10 | current (smoothed) gap, normalised like action 1 | - | -1 | 1 |
+    | 11 | target log2(target / 100 Hz) | octave | -2 | 2 |
+    | 12 | current tension, normalised like action 2 (only ``tension=True``) | - | -1 | 1 |
+
+    ``obs_mode="waveform"`` appends ``n_wave`` (32) samples of S(t) over the
+    last step [10 mm², 0..10] and then ``n_wave`` samples of p(t) [kPa,
+    -20..20].  Every component is clipped to its bounds.  Phonating means: at
+    least 3 complete cycles since reset, a cycle marker within the last 2.5
+    periods, and an area amplitude above 0.05 mm².  The irregularity of a
+    series x_i over the last 6 cycles is mean_i |x_i − (x_{i−1}+x_{i+1})/2| /
+    mean(x); the regime is ``"irregular"`` when max(irr_T, irr_A) exceeds
+    ``irr_threshold`` (0.05), calibrated in ``docs/envs.md``.
+
+    ## Rewards
+
+    reward = pitch + irregular + rest + action + air (+ loudness); each term is
+    in ``info["reward_<term>"]``:
+
+    * pitch = −``w_pitch`` (1) × min(|pitch error in semitones|, ``e_max`` (6));
+      −``w_pitch`` × ``e_max`` when not phonating;
+    * irregular = −``w_irregular`` (1) when phonating in the irregular regime;
+    * rest = −``w_rest`` (1) when not phonating;
+    * action = −``w_action`` (0.1) × mean of the squared change of the
+      normalised action since the previous step;
+    * air = −``w_air`` (0.5) × Q [l/s], the mean airflow Q = 2 H0 h U0 (Eq. 31)
+      at the current pressure and gap (about 0.1–0.9 l/s over the action box):
+      breath is limited and wide gaps make a breathy voice;
+    * loudness (only with ``loudness_target`` [m², a target area amplitude]) =
+      −``w_loudness`` (0.5) × min(|log2(area amplitude / target)|, 2);
+    * on termination (model validity left) a further −``w_fail`` (500).
+
+    ## Starting State
+
+    Target F0 drawn log-uniformly from the tuning's reachable regular band
+    (``target_range``; by default [0.96, 1.075] × f1, × ``tension_range``
+    for the tension variant).  The fold starts at rest with w1 = w2 = 0.1 mm
+    and runs a pre-roll of ``preroll`` (0.1 s) at the initial operating point
+    (``init_p_lungs`` = 500 Pa, ``init_gap`` = 0.3 mm, tension 1), so the first
+    observation already reports phonation.  ``reset(options=...)`` accepts
+    ``target`` [Hz], ``f1``, ``f2`` [Hz], ``p_lungs`` [Pa], ``gap`` [m] and
+    ``tension``.
+
+    ## Episode End
+
+    Terminated when the state leaves the model's validity, with
+    ``info["termination_reason"]``: ``"nonfinite"`` (non-finite state),
+    ``"v1_bound"`` (|V1| > ``v1_max`` = 1.5; the contact point x_max =
+    −(V1 + a1)/a2 leaves the fold at V1 = −1.858, regular oscillations reach
+    |V1| ≈ 1.25) or ``"sliding_contact"`` (degenerate contact at extreme
+    pressures).  The agent never sees NaN: the observation is the last good
+    one.  Truncated by the registered ``max_episode_steps`` (250 steps = 5 s).
+    ``termination_reason`` is ``"none"`` otherwise.
+
+    ## Arguments
+
+    ``gymnasium.make("vf_gym/HoldPitch-v0", **kwargs)`` with any of:
+    ``render_mode`` (None, "rgb_array", "human"), ``control_dt`` (0.02 s, a
+    multiple of ``tau``), ``tau`` (20e-6 s RK4 sub-step), ``p_range``,
+    ``gap_range``, ``smoothing``, ``t_smooth``, ``f1``, ``f2`` (100, 105 Hz),
+    ``randomize_tuning``, ``f1_range`` ((90, 130) Hz), ``ratio_range``
+    ((1.03, 1.08), f2/f1), ``tension``, ``tension_range``, ``t_tension``,
+    ``target_range`` (None: measured band), ``target_schedule_every`` (0: off;
+    else a new target every that many steps), ``obs_mode``, ``n_wave``,
+    ``obs_noise`` (0: std of Gaussian noise added to the measured components,
+    in observation units), ``action_delay`` (0 control steps),
+    ``pressure_drift`` (0 Pa: std of an Ornstein–Uhlenbeck drift of the lung
+    pressure with time constant ``drift_time`` = 0.5 s), ``init_p_lungs``,
+    ``init_gap``, ``preroll``, ``v1_max``, ``rec_every`` (5 sub-steps between
+    trace samples), the reward weights above, ``irr_threshold``, ``n_irr``
+    (6) and ``fold`` (a :class:`vf_gym.FoldParams`; its tuning is replaced by
+    f1, f2).  A bad argument raises ``ValueError`` naming it.
+
+    ## Version History
+
+    * v0: initial version.
+    """
+
+    metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 50}
+
+    def __init__(self, render_mode: str | None = None, **kwargs: Any):
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode = {render_mode!r} is invalid; expected None or one of "
+                             f"{self.metadata['render_modes']}")
+        try:
+            self.cfg = Config(**kwargs)
+        except TypeError as e:
+            raise ValueError(f"bad argument: {e}") from None
+        self.render_mode = render_mode
+        self.metadata = dict(self.metadata, render_fps=1.0 / self.cfg.control_dt)
+        self.action_space, self.observation_space = self.cfg.spaces()
+        self._b = FoldBatch(self.cfg, 1)
+        self._rows = np.zeros(1, dtype=np.int64)
+        self._active = np.ones(1, dtype=np.bool_)
+        self._ready = False
+        self._renderer = None
+        self._s_hist: list[np.ndarray] = []
+
+    @property
+    def feature_names(self) -> tuple[str, ...]:
+        names = list(FEATURE_NAMES) + (["tension"] if self.cfg.tension else [])
+        if self.cfg.obs_mode == "waveform":
+            names += [f"S_{k}" for k in range(self.cfg.n_wave)] + [f"p_{k}" for k in range(self.cfg.n_wave)]
+        return tuple(names)
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        rngs = [self.np_random]
+        self._b.reset_rows([0], rngs, [options])
+        self._ready = True
+        self._s_hist = []
+        obs = self._b.observations(rngs, [0])[0]
+        info = self._b.info_row(0, int(self._b.failed[0]))
+        self._remember()
+        return obs, info
+
+    def step(self, action):
+        if not self._ready:
+            raise RuntimeError("call reset() before step()")
+        a = check_action(action, self.cfg.n_act).reshape(1, self.cfg.n_act)
+        rngs = [self.np_random]
+        b = self._b
+        b.set_actions(a, self._rows, rngs)
+        fatal = int(b.step(self._active)[0])
+        obs = b.observations(rngs, [0])[0]
+        reward = float(b.a["OUT"][0, ft.O_REWARD])
+        if fatal:
+            reward -= self.cfg.w_fail
+            self._ready = False
+        info = b.info_row(0, fatal)
+        if self.render_mode is not None:
+            self._remember()
+            if self.render_mode == "human":
+                self.render()
+        return obs, reward, bool(fatal), False, info
+
+    # ------------------------------------------------------------ render
+    def _remember(self) -> None:
+        if self.render_mode is None:
+            return
+        b = self._b
+        n = int(b.a["OUT"][0, ft.O_NREC])
+        self._s_hist.append(b.a["TR"][0, :n, [ft.kn.TR_T, ft.kn.TR_S]].T.copy())
+        self._s_hist = self._s_hist[-5:]
+
+    def render(self):
+        if self.render_mode is None:
+            gym.logger.warn("render() called without a render_mode; set render_mode='rgb_array' or 'human'")
+            return None
+        from .render import draw_frame
+
+        b = self._b
+        hist = np.concatenate(self._s_hist) if self._s_hist else np.zeros((0, 2))
+        frame = draw_frame(b.folds[0], b.a["Y"][0], float(b.a["CTRL"][0, ft.C_GCUR]), hist,
+                           float(b.a["OUT"][0, ft.O_F0]), float(b.a["PAR"][0, ft.P_TARGET]))
+        if self.render_mode == "rgb_array":
+            return frame
+        if self._renderer is None:
+            from .render import HumanViewer
+            self._renderer = HumanViewer()
+        self._renderer.show(frame, self.metadata["render_fps"])
+        return None
+
+    def close(self):
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+    def __getstate__(self):
+        d = self.__dict__.copy()
+        d["_renderer"] = None
+        return d
