@@ -36,12 +36,13 @@ def main(argv: list[str] | None = None) -> int:
         ("P_sub,crit (Pa), Table 1", "152", f"{c.p_sub:.1f} ({c.kind})"),
     ]
     w = max(len(r[0]) for r in rows)
-    print(f"Fig. 6 case: U0 = 1.6 m/s, g = 0.2 mm, f1 = 100 Hz, f2 = 105 Hz (second half of 1 s)")
+    print("Fig. 6 case: U0 = 1.6 m/s, g = 0.2 mm, f1 = 100 Hz, f2 = 105 Hz (second half of 1 s)")
     print(f"{'quantity':<{w}}  {'paper':<18} vf-gym")
     for q, pv, v in rows:
         print(f"{q:<{w}}  {pv:<18} {v}")
-    from .plots import fig6
     from dataclasses import replace
+
+    from .plots import fig6
 
     path = out / "fig6.png"
     fig6(replace(tr, data=tr.data[tr.t <= 0.12]), path)
