@@ -15,6 +15,7 @@ import math
 from collections import deque
 from dataclasses import dataclass, field
 
+import numba
 import numpy as np
 from gymnasium import spaces
 
@@ -27,10 +28,17 @@ from . import features as ft
 SMOOTHING = {"hold": kn.SMOOTH_HOLD, "ramp": kn.SMOOTH_RAMP, "lag": kn.SMOOTH_LAG}
 OBS_MODES = ("features", "waveform")
 
-#: Reachable regular F0 band relative to f1 for the paper's tuning ratio
-#: f2/f1 = 1.05, measured with the core model over p in [0, 2.5] kPa and the
-#: default gap range (``benchmarks/measure_target_band.py``, docs/envs.md).
-TARGET_BAND_REL = (0.96, 1.075)
+#: Default target band relative to f1.  Measured with the core model over the
+#: default action box (``benchmarks/measure_target_band.py``, docs/envs.md):
+#: regular F0 spans [0.932, 1.080] f1 at 100/105 Hz, and [0.84..0.93, 1.065..1.092] f1
+#: at the corners f1 = 90/130 Hz, f2/f1 = 1.03/1.08 of the randomised range
+#: (plus a high-frequency branch at f1 = 90 Hz that targets avoid); the
+#: band keeps a margin inside the intersection.
+TARGET_BAND_REL = (0.95, 1.06)
+#: with the tension action the band is (0.95 s_lo, 1.05 s_hi) f1: regular F0
+#: spans 73.6 Hz at tension 0.8 to 253.4 Hz at tension 2.4 for f1 = 100 Hz,
+#: so the default tension range (0.8, 2.4) gives 76-252 Hz
+TENSION_BAND_REL = (0.95, 1.05)
 
 #: names of the observation components (features mode), in order
 FEATURE_NAMES = ("f0", "pitch_error", "oq", "area_amplitude", "area_mean", "pressure_amplitude",
@@ -120,7 +128,7 @@ class Config:
     loudness_target: float | None = None
     w_loudness: float = 0.5
     w_fail: float = 500.0
-    irr_threshold: float = 0.05
+    irr_threshold: float = 0.12
     n_irr: int = 6
     fold: FoldParams = field(default_factory=FoldParams)
 
@@ -191,10 +199,10 @@ class Config:
         """Default target band [Hz] for a fold of first natural frequency f1 [Hz]."""
         if self.target_range is not None:
             return self.target_range
-        lo, hi = TARGET_BAND_REL
         if self.tension:
-            lo, hi = lo * self.tension_range[0], hi * self.tension_range[1]
-        return lo * f1, hi * f1
+            return (TENSION_BAND_REL[0] * self.tension_range[0] * f1,
+                    TENSION_BAND_REL[1] * self.tension_range[1] * f1)
+        return TARGET_BAND_REL[0] * f1, TARGET_BAND_REL[1] * f1
 
     def obs_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         lo, hi = list(FEATURE_LOW), list(FEATURE_HIGH)
@@ -355,9 +363,21 @@ class FoldBatch:
 
     def _run(self, active) -> None:
         A = self.a
-        fn = ft.step_rows if self.n == 1 else ft.step_batch
-        fn(A["Y"], A["FV"], A["PAR"], A["CTRL"], A["SHA"], A["SHB"], A["SCR"], A["TR"], A["EV"],
-           A["TRK"], self.glx, self.glw, self.gs, A["OUT"], active)
+        # The parallel build is used for one row too: numba compiles the
+        # prange'd core about 1.8x faster than a serial one (measured, see
+        # docs/envs.md), and one build keeps single == vector bitwise.  A
+        # batch of one runs on the calling thread only (no worker wake-ups).
+        args = (A["Y"], A["FV"], A["PAR"], A["CTRL"], A["SHA"], A["SHB"], A["SCR"], A["TR"], A["EV"],
+                A["TRK"], self.glx, self.glw, self.gs, A["OUT"], active)
+        if self.n == 1:
+            prev = numba.get_num_threads()
+            numba.set_num_threads(1)
+            try:
+                ft.step_batch(*args)
+            finally:
+                numba.set_num_threads(prev)
+        else:
+            ft.step_batch(*args)
 
     # ------------------------------------------------------------ step
     def set_actions(self, actions: np.ndarray, rows, rngs) -> None:

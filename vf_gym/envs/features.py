@@ -366,15 +366,6 @@ def step_batch(Y, FV, PAR, CTRL, SHA, SHB, SCR, TR, EV, TRK, glx, glw, gs, OUT, 
                      glx, glw, gs, OUT[i])
 
 
-@njit(cache=True)
-def step_rows(Y, FV, PAR, CTRL, SHA, SHB, SCR, TR, EV, TRK, glx, glw, gs, OUT, active):
-    """:func:`step_batch` without threads (for one row, where a parallel launch costs more)."""
-    for i in range(Y.shape[0]):
-        if active[i]:
-            step_row(Y[i], FV[i], PAR[i], CTRL[i], SHA[i], SHB[i], SCR[i], TR[i], EV[i], TRK[i],
-                     glx, glw, gs, OUT[i])
-
-
 def empty_rows(n: int, n_rec: int, n_ev: int) -> dict[str, np.ndarray]:
     """Preallocated per-row arrays for n folds."""
     return {

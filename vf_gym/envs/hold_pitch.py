@@ -36,7 +36,7 @@ class HoldPitchEnv(gym.Env):
     staying out of the chaotic and subharmonic regimes, without wasting air.
 
     The reachable pitch of the paper's fold (f1/f2 = 100/105 Hz) is a narrow
-    band, about 96–108 Hz: pressure raises F0 by about 12 %, the gap moves
+    band, 93–108 Hz: pressure raises F0 by about 15 %, the gap moves
     the border of the irregular region (narrow gaps are divergence-unstable
     and chaotic at high pressure, wide gaps cost air).
 
@@ -90,7 +90,9 @@ class HoldPitchEnv(gym.Env):
     periods, and an area amplitude above 0.05 mm².  The irregularity of a
     series x_i over the last 6 cycles is mean_i |x_i − (x_{i−1}+x_{i+1})/2| /
     mean(x); the regime is ``"irregular"`` when max(irr_T, irr_A) exceeds
-    ``irr_threshold`` (0.05), calibrated in ``docs/envs.md``.
+    ``irr_threshold`` (0.12), calibrated in ``docs/envs.md`` (limit cycles
+    ~5e-6, transients after the agent's own pressure and gap steps <= 0.1,
+    aperiodic oscillation 0.08-0.44, median 0.34).
 
     ## Rewards
 
@@ -113,8 +115,9 @@ class HoldPitchEnv(gym.Env):
     ## Starting State
 
     Target F0 drawn log-uniformly from the tuning's reachable regular band
-    (``target_range``; by default [0.96, 1.075] × f1, × ``tension_range``
-    for the tension variant).  The fold starts at rest with w1 = w2 = 0.1 mm
+    (``target_range``; by default [0.95, 1.06] × f1, i.e. 95–106 Hz for the
+    paper's fold, whose regular F0 spans 93.2–108.0 Hz over the action box;
+    (0.95 × 0.8, 1.05 × 2.4) × f1 = 76–252 Hz for the tension variant).  The fold starts at rest with w1 = w2 = 0.1 mm
     and runs a pre-roll of ``preroll`` (0.1 s) at the initial operating point
     (``init_p_lungs`` = 500 Pa, ``init_gap`` = 0.3 mm, tension 1), so the first
     observation already reports phonation.  ``reset(options=...)`` accepts

@@ -3,8 +3,8 @@
 Pure numpy rasterisation (no matplotlib in the ``rgb_array`` path).  The left
 panel shows the channel of half-height H0 with both folds, whose surfaces are
 y(x) = a(x) + (x − L1) V1 + V2 from each wall (Eq. 18), flow from left to
-right; the right panel the glottal area S(t) over the last few control steps,
-a red line at the target-pitch period marks nothing physical and is omitted.
+right; the right panel the glottal area S(t) over the last few control steps;
+a bar at the right edge shows the pitch error (green within a quarter tone).
 """
 
 from __future__ import annotations
