@@ -17,7 +17,7 @@ import sys
 from .params import FoldParams
 
 #: modules that add sub-commands (each defines register(subparsers))
-COMMAND_MODULES: list[str] = []
+COMMAND_MODULES: list[str] = ["vf_gym.cli_reproduce"]
 
 
 def add_fold_arguments(p: argparse.ArgumentParser) -> None:
@@ -79,6 +79,8 @@ def _register_simulate(sub) -> None:
     p.add_argument("--plot", metavar="FILE", help="write the Fig. 6 panels (PNG/PDF/SVG by extension)")
     p.add_argument("--plot-ms", type=float, default=None,
                    help="plot only the first this many ms (default: the whole run)")
+    p.add_argument("--wav", metavar="FILE", help="write the glottal-source proxy dUg/dt, "
+                   "Ug = S sqrt(2 P_lungs/rho), as 44.1 kHz 16-bit audio (vf_gym.audio)")
     p.set_defaults(func=cmd_simulate)
 
 
@@ -112,6 +114,10 @@ def cmd_simulate(a: argparse.Namespace) -> int:
         else:
             tr_plot = tr
         fig6(tr_plot, a.plot)
+    if a.wav:
+        from .audio import trace_to_wav
+
+        trace_to_wav(a.wav, tr)
     if a.json:
         print(json.dumps(out, default=_json_default))
     else:

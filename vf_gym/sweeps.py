@@ -118,6 +118,7 @@ class Step:
     """One held drive level of a ramp (SI inside, named units in :meth:`row`)."""
 
     direction: str  #: "up" or "down"
+    # regime: one of vf_gym.analysis.REGIMES, or "failed" when the kernel stopped the step
     u0: float  #: [m/s]
     p_lungs: float  #: [Pa]
     q: float  #: [m³/s]
@@ -185,8 +186,8 @@ def hold_step(fold: FoldParams, state: np.ndarray | None, *, direction: str = "u
         if s.period != 0 or s.regime == "rest" or spent > settle_max + 1e-12:
             break
     lyap = None
-    regime = s.regime
-    if regime == "quasiperiodic" and not tr.failed and lyapunov_s > 0:
+    regime = "failed" if tr.failed else s.regime
+    if regime == "quasiperiodic" and lyapunov_s > 0:
         lyap = lyapunov(fold, state, tr.p_lungs, duration=lyapunov_s, tau=tau, v1_max=v1_max)
         regime = "chaotic" if lyap > LYAPUNOV_CHAOS else "quasiperiodic"
     cyc = cycles(tr, float(tr.t[0]) + transient)
@@ -210,6 +211,7 @@ class Ramp:
     steps: list[Step]
     settings: dict
     traces: list = field(default_factory=list, repr=False)  #: per step, when kept
+    audio: list = field(default_factory=list, repr=False)  #: (dt, S of the last hold, P_lungs) per step
 
     def rows(self) -> list[dict]:
         return [s.row() for s in self.steps]
@@ -223,7 +225,7 @@ class Ramp:
     def as_dict(self) -> dict:
         f = self.fold
         return {"fold": {"f1_hz": f.tuning.f1, "f2_hz": f.tuning.f2, "gap_mm": f.g * 1e3,
-                         "tuning_root": f.tuning_root},
+                         "tuning_root": f.tuning.tuning_root},
                 "drive": self.drive, "settings": self.settings, "steps": self.rows(),
                 "cycle_area_max_mm2": [[x * 1e6 for x in s.cycle_s_max] for s in self.steps]}
 
@@ -239,11 +241,13 @@ def levels(start: float, stop: float, step: float) -> np.ndarray:
 def ramp(fold: FoldParams, values: Sequence[float], *, drive: str = "q", down: bool = True,
          hold: float = 0.5, transient: float = 0.25, settle_max: float = 2.0,
          seed: float = DEFAULT_SEED, tau: float = DEFAULT_TAU, v1_max: float = RAMP_V1_MAX,
-         lyapunov_s: float = 1.0, keep_traces: bool = False, progress: bool = False,
-         stop_on_failure: bool = True) -> Ramp:
+         lyapunov_s: float = 1.0, keep_traces: bool = False, keep_audio: bool = False,
+         progress: bool = False, stop_on_failure: bool = True) -> Ramp:
     """Run a quasi-static ramp over ``values`` (SI: m³/s for ``q``, Pa, or m/s), up then down.
 
     The down leg revisits the levels in reverse, without repeating the top one.
+    ``keep_traces`` keeps every step's traces; ``keep_audio`` keeps only the
+    glottal area of each step's last hold (float32), for :mod:`vf_gym.audio`.
     """
     if drive not in ("q", "p_lungs", "u0"):
         raise ValueError(f"drive = {drive!r} is not one of 'q', 'p_lungs', 'u0'")
@@ -262,11 +266,13 @@ def ramp(fold: FoldParams, values: Sequence[float], *, drive: str = "q", down: b
             state[kn.IV2] += seed
         step, state, trs = hold_step(fold, state, direction=direction, hold=hold, transient=transient,
                                      settle_max=settle_max, tau=tau, v1_max=v1_max,
-                                     lyapunov_s=lyapunov_s, w0=(seed, seed), keep_trace=keep_traces,
-                                     **{drive: v})
+                                     lyapunov_s=lyapunov_s, w0=(seed, seed),
+                                     keep_trace=keep_traces or keep_audio, **{drive: v})
         out.steps.append(step)
         if keep_traces:
             out.traces.append(trs)
+        if keep_audio and trs:
+            out.audio.append((trs[-1].dt, trs[-1].S.astype(np.float32), step.p_lungs))
         bar.update(1)
         if step.status & kn.FATAL and stop_on_failure:
             break
