@@ -1,0 +1,84 @@
+"""Learnable and non-trivial: a constant mid action misses most targets, a pressure feedback controller hits them.
+
+Run:  NUMBA_NUM_THREADS=2 .venv/bin/python benchmarks/controller_check.py [--episodes 20] [--id ID]
+
+The feedback controller (documented in docs/envs.md) is an integral
+controller on the pressure action with a fixed gap action:
+
+    a_p <- clip(a_p - K * e, -1, 1),   e = pitch error [semitones] (obs[1] * 12),
+    a_g = GAP_ACTION (0.3 mm),
+
+with K = 0.1 per semitone per step; when not phonating (obs[8] = 0) the
+pressure is raised by 0.05 per step.  It starts from the initial operating
+point.  For each episode (default 20 seeds, 100 steps = 2 s) the mean
+absolute pitch error over the last 50 steps is reported for the controller
+and for the constant action (0, 0) (1250 Pa, 0.39 mm); "hit" means within
+0.25 semitone (25 cents) and regular.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+
+os.environ.setdefault("NUMBA_NUM_THREADS", "2")
+
+import gymnasium as gym  # noqa: E402
+import numpy as np  # noqa: E402
+
+import vf_gym  # noqa: E402,F401
+
+K = 0.1
+GAP_MM = 0.3
+HIT_ST = 0.25
+
+
+def run_episode(env, seed: int, policy: str, n_steps: int = 100) -> tuple[float, bool, float]:
+    obs, info = env.reset(seed=seed)
+    u = env.unwrapped
+    a_g = float(u._b.norm(GAP_MM * 1e-3, u.cfg.gap_range))
+    a_p = float(u._b.norm(u.cfg.init_p_lungs, u.cfg.p_range))
+    errs, regular, air = [], [], []
+    for t in range(n_steps):
+        if policy == "constant":
+            a = np.zeros(u.cfg.n_act, dtype=np.float32)
+        else:
+            e = float(obs[1]) * 12.0
+            a_p = float(np.clip(a_p + 0.05 if obs[8] < 0.5 else a_p - K * e, -1.0, 1.0))
+            a = np.zeros(u.cfg.n_act, dtype=np.float32)
+            a[0], a[1] = a_p, a_g
+        obs, r, term, trunc, info = env.step(a)
+        if t >= n_steps // 2:
+            errs.append(abs(info["pitch_error_st"]) if info["phonating"] else 12.0)
+            regular.append(info["regime"] == "regular")
+            air.append(info["q_lps"])
+        if term or trunc:
+            return 12.0, False, float("nan")
+    err = float(np.mean(errs))
+    return err, bool(err < HIT_ST and np.mean(regular) > 0.9), float(np.mean(air))
+
+
+def check(env_id: str = "vf_gym/HoldPitch-v0", episodes: int = 20, n_steps: int = 100) -> dict:
+    env = gym.make(env_id)
+    res = {}
+    for policy in ("constant", "feedback"):
+        out = [run_episode(env, s, policy, n_steps) for s in range(episodes)]
+        res[policy] = {"mean_abs_err_st": float(np.mean([o[0] for o in out])),
+                       "hit_fraction": float(np.mean([o[1] for o in out])),
+                       "mean_q_lps": float(np.nanmean([o[2] for o in out]))}
+    return res
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--episodes", type=int, default=20)
+    ap.add_argument("--id", default="vf_gym/HoldPitch-v0")
+    args = ap.parse_args()
+    res = check(args.id, args.episodes)
+    for k, v in res.items():
+        print(f"{args.id} {k:9s}: mean |error| {v['mean_abs_err_st']:.3f} st, hits {100 * v['hit_fraction']:.0f} % "
+              f"(within {HIT_ST} st and regular), mean Q {v['mean_q_lps']:.3f} l/s")
+
+
+if __name__ == "__main__":
+    main()

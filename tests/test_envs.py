@@ -1,0 +1,321 @@
+"""Tests of the HoldPitch environments (checkers, vector == single, fuzz, determinism, pickling, bad input)."""
+
+from __future__ import annotations
+
+import os
+import pickle
+import sys
+import warnings
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env as gym_check_env
+
+import vf_gym  # noqa: F401
+from vf_gym.envs import ENV_IDS, MAX_EPISODE_STEPS, HoldPitchVectorEnv
+from vf_gym.envs._batch import TERMINATION_REASONS
+
+IDS = list(ENV_IDS)
+REASONS = set(TERMINATION_REASONS.values())
+
+
+def n_act(env_id: str) -> int:
+    return 3 if ENV_IDS[env_id].get("tension") else 2
+
+
+def rollout(env, actions, seed):
+    obs, info = env.reset(seed=seed)
+    out = [(obs, 0.0, False, False, info["f0_hz"])]
+    for a in actions:
+        obs, r, te, tr, info = env.step(a)
+        out.append((obs, r, te, tr, info["f0_hz"]))
+        if te or tr:
+            break
+    return out
+
+
+# ------------------------------------------------------------------ checkers
+@pytest.mark.parametrize("env_id", IDS)
+def test_gymnasium_check_env(env_id):
+    env = gym.make(env_id)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        gym_check_env(env.unwrapped)
+    env.close()
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_sb3_check_env(env_id):
+    from stable_baselines3.common.env_checker import check_env
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(gym.make(env_id), warn=True)
+
+
+def test_registration():
+    for env_id in IDS:
+        spec = gym.spec(env_id)
+        assert spec.max_episode_steps == MAX_EPISODE_STEPS
+        assert spec.vector_entry_point == "vf_gym.envs.vector:HoldPitchVectorEnv"
+    env = gym.make("vf_gym/HoldPitch-v0")
+    assert env.metadata["render_fps"] == pytest.approx(50.0)
+    assert gym.make("vf_gym/HoldPitch-v0", control_dt=0.01).metadata["render_fps"] == pytest.approx(100.0)
+
+
+# ------------------------------------------------------------------ vector env
+def test_make_vec_is_native():
+    venv = gym.make_vec("vf_gym/HoldPitch-v0", num_envs=8)
+    assert isinstance(venv.unwrapped, HoldPitchVectorEnv)
+    assert venv.metadata["autoreset_mode"] == gym.vector.AutoresetMode.NEXT_STEP
+    assert venv.observation_space.shape == (8, 12)
+    venv.close()
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_vector_equals_single(env_id):
+    n, steps, horizon = 8, 16, 6
+    rng = np.random.default_rng(3)
+    acts = rng.uniform(-1, 1, (steps, n, n_act(env_id))).astype(np.float32)
+    acts[:, 0, :] = 1.0  # one row at the extreme: terminations and autoreset
+    venv = gym.make_vec(env_id, num_envs=n, max_episode_steps=horizon)
+    obs, info = venv.reset(seed=11)
+    V = [(obs, np.zeros(n), np.zeros(n, bool), np.zeros(n, bool), info["f0_hz"])]
+    for a in acts:
+        obs, r, te, tr, info = venv.step(a)
+        V.append((obs, r, te, tr, info["f0_hz"]))
+    for i in range(n):
+        env = gym.make(env_id, max_episode_steps=horizon)
+        obs, info = env.reset(seed=11 + i)
+        rows = [(obs, 0.0, False, False, info["f0_hz"])]
+        done = False
+        for a in acts[:, i]:
+            if done:  # NEXT_STEP autoreset: this step resets
+                obs, info = env.reset()
+                rows.append((obs, 0.0, False, False, info["f0_hz"]))
+                done = False
+                continue
+            obs, r, te, tr, info = env.step(a)
+            rows.append((obs, r, te, tr, info["f0_hz"]))
+            done = te or tr
+        for k, (o, r, te, tr, f0) in enumerate(rows):
+            vo, vr, vte, vtr, vf0 = V[k]
+            np.testing.assert_allclose(vo[i], o, rtol=0, atol=1e-12)
+            assert abs(vr[i] - r) <= 1e-12 and vte[i] == te and vtr[i] == tr
+            assert abs(vf0[i] - f0) <= 1e-12
+
+
+def test_vector_reset_options_and_bad_input():
+    venv = HoldPitchVectorEnv(num_envs=2)
+    obs, info = venv.reset(seed=0, options={"target": 101.0})
+    assert np.all(info["target_hz"] == 101.0)
+    with pytest.raises(ValueError):
+        venv.step(np.full((2, 2), np.nan, dtype=np.float32))
+    with pytest.raises(ValueError, match="num_envs"):
+        HoldPitchVectorEnv(num_envs=0)
+
+
+# ------------------------------------------------------------------ fuzz
+def _fuzz_actions(kind: int, rng, steps: int, k: int) -> np.ndarray:
+    if kind == 0:
+        return rng.uniform(-1, 1, (steps, k))
+    if kind == 1:
+        return np.ones((steps, k))
+    if kind == 2:
+        return -np.ones((steps, k))
+    if kind == 3:
+        return np.where(np.arange(steps)[:, None] % 2 == 0, 1.0, -1.0) * np.ones((steps, k))
+    return rng.choice([-1.0, 1.0], (steps, k))  # random corners
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_fuzz(env_id):
+    """200 short episodes of random and extreme actions: finite, in-space, reasoned ends."""
+    env = gym.make(env_id, max_episode_steps=6, preroll=0.04)
+    rng = np.random.default_rng(0)
+    k = n_act(env_id)
+    ended = 0
+    for ep in range(200):
+        obs, info = env.reset(seed=ep)
+        assert env.observation_space.contains(obs)
+        for a in _fuzz_actions(ep % 5, rng, 6, k).astype(np.float32):
+            obs, r, te, tr, info = env.step(a)
+            assert np.all(np.isfinite(obs)) and env.observation_space.contains(obs)
+            assert np.isfinite(r)
+            if te:
+                assert info["termination_reason"] in REASONS
+                ended += 1
+            else:
+                assert info["termination_reason"] == "none"
+            if te or tr:
+                break
+    # wild actions do leave the model's validity sometimes; each time with a reason
+    assert ended > 0
+
+
+# ------------------------------------------------------------------ determinism, pickling
+@pytest.mark.parametrize("env_id", IDS)
+def test_determinism(env_id):
+    acts = np.random.default_rng(1).uniform(-1, 1, (10, n_act(env_id))).astype(np.float32)
+    a = rollout(gym.make(env_id), acts, seed=7)
+    b = rollout(gym.make(env_id), acts, seed=7)
+    assert len(a) == len(b)
+    for x, y in zip(a, b):
+        assert np.array_equal(x[0], y[0]) and x[1:] == y[1:]
+    c = rollout(gym.make(env_id), acts, seed=8)
+    assert not np.array_equal(a[0][0], c[0][0])  # another target
+
+
+def test_realism_options_deterministic():
+    kw = dict(obs_noise=0.01, action_delay=2, pressure_drift=50.0, target_schedule_every=3,
+              obs_mode="waveform")
+    acts = np.random.default_rng(2).uniform(-0.5, 0.2, (10, 2)).astype(np.float32)
+    a = rollout(gym.make("vf_gym/HoldPitch-v0", **kw), acts, seed=3)
+    b = rollout(gym.make("vf_gym/HoldPitch-v0", **kw), acts, seed=3)
+    for x, y in zip(a, b):
+        assert np.array_equal(x[0], y[0]) and x[1:] == y[1:]
+    assert a[0][0].shape == (12 + 64,)
+
+
+def test_pickle_continues_identically():
+    env = gym.make("vf_gym/HoldPitchRandomFold-v0")
+    env.reset(seed=4)
+    acts = np.random.default_rng(5).uniform(-0.5, 0.3, (6, 2)).astype(np.float32)
+    for a in acts[:3]:
+        env.step(a)
+    clone = pickle.loads(pickle.dumps(env))
+    for a in acts[3:]:
+        o1, r1, *_ = env.step(a)
+        o2, r2, *_ = clone.step(a)
+        assert np.array_equal(o1, o2) and r1 == r2
+    pickle.loads(pickle.dumps(gym.make_vec("vf_gym/HoldPitch-v0", num_envs=2)))
+
+
+# ------------------------------------------------------------------ bad input
+@pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])
+def test_nonfinite_action_raises(bad):
+    env = gym.make("vf_gym/HoldPitch-v0")
+    env.reset(seed=0)
+    with pytest.raises(ValueError):
+        env.step(np.array([0.0, bad], dtype=np.float32))
+
+
+@pytest.mark.parametrize("kwargs, name", [
+    ({"control_dt": -1.0}, "control_dt"),
+    ({"control_dt": 0.02001}, "control_dt"),
+    ({"p_range": (2000.0, 100.0)}, "p_range"),
+    ({"gap_range": (0.0, 1e-3)}, "gap_range"),
+    ({"smoothing": "cubic"}, "smoothing"),
+    ({"f2": 90.0}, "f2"),
+    ({"obs_mode": "pixels"}, "obs_mode"),
+    ({"action_delay": -1}, "action_delay"),
+    ({"init_p_lungs": 1e5}, "init_p_lungs"),
+    ({"v1_max": 3.0}, "v1_max"),
+    ({"w_air": float("nan")}, "w_air"),
+    ({"no_such_argument": 1}, "no_such_argument"),
+])
+def test_bad_constructor_args(kwargs, name):
+    with pytest.raises(ValueError, match=name):
+        gym.make("vf_gym/HoldPitch-v0", **kwargs)
+
+
+def test_bad_render_mode():
+    from vf_gym.envs import HoldPitchEnv
+
+    with pytest.raises(ValueError, match="render_mode"):
+        HoldPitchEnv(render_mode="ascii")
+
+
+def test_bad_reset_options():
+    env = gym.make("vf_gym/HoldPitch-v0")
+    with pytest.raises(ValueError, match="gap"):
+        env.reset(options={"gap": 1.0})
+    with pytest.raises(ValueError, match="options"):
+        env.reset(options={"pitch": 100.0})
+    obs, info = env.reset(options={"target": 102.0, "f1": 110.0, "p_lungs": 700.0, "gap": 0.25e-3})
+    assert info["target_hz"] == 102.0 and info["p_lungs_pa"] == 700.0
+
+
+# ------------------------------------------------------------------ physics sanity and render
+def test_phonates_after_reset_and_info():
+    env = gym.make("vf_gym/HoldPitch-v0")
+    obs, info = env.reset(seed=0)
+    assert info["phonating"] and info["regime"] == "regular"
+    assert 90.0 < info["f0_hz"] < 110.0
+    for key in ("oq", "p_lungs_pa", "gap_mm", "q_lps", "sigma_max_pa", "contact_fraction",
+                "reward_pitch", "reward_irregular", "reward_rest", "reward_action", "reward_air",
+                "termination_reason"):
+        assert key in info
+    obs, r, *_ , info = env.step(np.zeros(2, dtype=np.float32))
+    terms = sum(info[k] for k in info if k.startswith("reward_"))
+    assert r == pytest.approx(terms)
+
+
+def test_extreme_action_terminates_with_reason():
+    env = gym.make("vf_gym/HoldPitch-v0")
+    env.reset(seed=0)
+    for _ in range(50):
+        obs, r, te, tr, info = env.step(np.ones(2, dtype=np.float32))
+        assert np.all(np.isfinite(obs))
+        if te:
+            break
+    assert te and info["termination_reason"] in REASONS
+
+
+def test_render_rgb_array():
+    env = gym.make("vf_gym/HoldPitch-v0", render_mode="rgb_array")
+    env.reset(seed=0)
+    env.step(np.zeros(2, dtype=np.float32))
+    frame = env.render()
+    assert frame.dtype == np.uint8 and frame.ndim == 3 and frame.shape[2] == 3
+    assert len(np.unique(frame.reshape(-1, 3), axis=0)) > 3
+
+
+def test_controller_check():
+    sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "benchmarks"))
+    from controller_check import check
+
+    res = check("vf_gym/HoldPitch-v0", episodes=6, n_steps=60)
+    assert res["constant"]["hit_fraction"] <= 0.34
+    assert res["feedback"]["hit_fraction"] >= 0.66
+
+
+# ------------------------------------------------------------------ SB3 adapter
+def test_sb3_adapter_same_step_reset():
+    from stable_baselines3.common.vec_env import VecEnv
+
+    from vf_gym.envs.sb3 import HoldPitchSB3VecEnv
+
+    venv = HoldPitchSB3VecEnv("vf_gym/HoldPitch-v0", num_envs=3, max_episode_steps=4)
+    assert isinstance(venv, VecEnv)
+    venv.seed(21)
+    obs = venv.reset()
+    acts = np.random.default_rng(0).uniform(-0.5, 0.3, (5, 3, 2)).astype(np.float32)
+    rows = []
+    for a in acts:
+        o, r, d, infos = venv.step(a)
+        rows.append((o, r, d, infos))
+    assert rows[3][2].all() and not rows[2][2].any()
+    for info in rows[3][3]:
+        assert "terminal_observation" in info and info["TimeLimit.truncated"]
+    # row 1 equals a single env seeded 22 (same-step reset)
+    env = gym.make("vf_gym/HoldPitch-v0", max_episode_steps=4)
+    o0, _ = env.reset(seed=22)
+    np.testing.assert_array_equal(obs[1], o0)
+    for k, a in enumerate(acts[:, 1]):
+        o, r, te, tr, _ = env.step(a)
+        if te or tr:
+            np.testing.assert_array_equal(rows[k][3][1]["terminal_observation"], o)
+            o, _ = env.reset()
+        np.testing.assert_array_equal(rows[k][0][1], o)
+        assert rows[k][1][1] == np.float32(r)
+
+
+def test_sb3_ppo_smoke():
+    from stable_baselines3 import PPO
+
+    from vf_gym.envs.sb3 import HoldPitchSB3VecEnv
+
+    venv = HoldPitchSB3VecEnv("vf_gym/HoldPitch-v0", num_envs=2)
+    PPO("MlpPolicy", venv, n_steps=16, batch_size=16, n_epochs=1, device="cpu").learn(32)
