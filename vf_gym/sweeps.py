@@ -24,11 +24,10 @@ assumes; ramps therefore run with the loose guard :data:`RAMP_V1_MAX` and
 record the peak |V1| of every step: steps beyond :data:`SMALL_SLOPE` are
 flagged, not hidden.
 
-*Chaos.*  Aperiodic steps are told apart by the largest Lyapunov exponent.
-:func:`vf_gym.analysis.lyapunov_exponent` uses the default |V1| bound and so
-returns NaN beyond it; :func:`lyapunov` here is the same Benettin
-twin-trajectory algorithm with the ramp's bound (a workaround until the core
-function takes ``v1_max``).
+*Chaos.*  Aperiodic steps are told apart by the largest Lyapunov exponent
+(:func:`vf_gym.analysis.lyapunov_exponent`, twin trajectories, with the
+ramp's |V1| guard): chaotic when it exceeds
+:data:`vf_gym.analysis.LYAPUNOV_CHAOS`, quasi-periodic otherwise.
 
 A **sweep** runs many independent tasks (each a ramp or a single run) through
 an executor: ``"process"`` (a local process pool, the default), ``"dask"``
@@ -42,7 +41,6 @@ hash of its arguments, so an interrupted sweep resumes where it stopped.
 from __future__ import annotations
 
 import hashlib
-import inspect
 import json
 import math
 import os
@@ -53,10 +51,9 @@ from pathlib import Path
 import numpy as np
 
 from . import kernel as kn
-from .aero import shape_vector
-from .analysis import LYAPUNOV_CHAOS, _fix_mode, cycles, lyapunov_exponent, summarize
+from .analysis import LYAPUNOV_CHAOS, cycles, lyapunov_exponent, summarize
 from .params import FoldParams
-from .simulate import DEFAULT_TAU, fold_vector, simulate
+from .simulate import DEFAULT_TAU, simulate
 
 #: |V1| bound used by ramps and sweeps (see the module docstring)
 RAMP_V1_MAX = 5.0
@@ -71,45 +68,9 @@ CACHE_VERSION = 1
 
 # ---------------------------------------------------------------- Lyapunov
 def lyapunov(fold: FoldParams, state: np.ndarray, p_lungs: float, *, duration: float = 1.0,
-             tau: float = DEFAULT_TAU, v1_max: float = RAMP_V1_MAX, d0: float = 1e-9,
-             renorm: float = 0.01) -> float:
-    """Largest Lyapunov exponent [1/s]: :func:`vf_gym.analysis.lyapunov_exponent` with a |V1| bound.
-
-    Uses the core function when it accepts ``v1_max``; otherwise the same
-    algorithm (norm, seed, renormalisation) is run here with the bound.
-    """
-    if "v1_max" in inspect.signature(lyapunov_exponent).parameters:
-        return float(lyapunov_exponent(fold, state, p_lungs, duration=duration, tau=tau, d0=d0,
-                                       renorm=renorm, v1_max=v1_max))
-    fv = fold_vector(fold, v1_max=v1_max)
-    sh = shape_vector(fold)
-    l = fold.l
-    omega = 2.0 * math.pi * fold.tuning.f1
-    wts = np.array([l, 1.0, l / omega, 1.0 / omega])
-    ya = np.array(state, dtype=float)
-    yb = ya.copy()
-    rng = np.random.default_rng(12345)
-    u = rng.standard_normal(4)
-    yb[:4] += d0 * u / np.linalg.norm(u * wts)
-    _fix_mode(yb, fv, fold.g)
-    n = max(1, int(round(renorm / tau)))
-    steps = max(1, int(round(duration / renorm)))
-    tr = np.empty((1, kn.NTRACE))
-    ev = np.empty((int(renorm * 8000) + 64, kn.NEVENT))
-    sa, sb = np.zeros(64), np.zeros(64)
-    total = 0.0
-    for _ in range(steps):
-        st_a = kn.advance(ya, fv, sh, sh, p_lungs, p_lungs, fold.g, fold.g, kn.SMOOTH_HOLD, 1.0,
-                          tau, n, 0, tr, ev, sa)[0]
-        st_b = kn.advance(yb, fv, sh, sh, p_lungs, p_lungs, fold.g, fold.g, kn.SMOOTH_HOLD, 1.0,
-                          tau, n, 0, tr, ev, sb)[0]
-        if (st_a | st_b) & kn.FATAL:
-            return float("nan")
-        d = float(np.linalg.norm((ya[:4] - yb[:4]) * wts)) or 1e-300
-        total += math.log(d / d0)
-        yb[:4] = ya[:4] + (yb[:4] - ya[:4]) * (d0 / d)
-        _fix_mode(yb, fv, fold.g)
-    return total / (steps * n * tau)
+             tau: float = DEFAULT_TAU, v1_max: float = RAMP_V1_MAX) -> float:
+    """Largest Lyapunov exponent [1/s] (:func:`vf_gym.analysis.lyapunov_exponent`) with the ramp's guard."""
+    return float(lyapunov_exponent(fold, state, p_lungs, duration=duration, tau=tau, v1_max=v1_max))
 
 
 # ---------------------------------------------------------------- one step
