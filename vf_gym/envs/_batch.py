@@ -193,6 +193,11 @@ class Config:
         gs[ft.G_W_ACT] = self.w_action
         gs[ft.G_W_AIR] = self.w_air
         gs[ft.G_W_AMP] = self.w_loudness
+        gs[ft.G_PLO], gs[ft.G_PHI] = self.p_range
+        gs[ft.G_GLO], gs[ft.G_GHI] = self.gap_range
+        gs[ft.G_SLO], gs[ft.G_SHI] = self.tension_range
+        gs[ft.G_TENSION] = 1.0 if self.tension else 0.0
+        gs[ft.G_NWAVE] = self.n_wave if self.obs_mode == "waveform" else 0
         return gs
 
     def target_band(self, f1: float) -> tuple[float, float]:
@@ -230,7 +235,9 @@ class FoldBatch:
         self.n_rec = cfg.n_steps // cfg.rec_every + 1
         # events per step: <= 3 per cycle; 4 kHz cycles would be far outside the model
         self.n_ev = int(cfg.control_dt * 4000 * 3) + 64
-        self.a = ft.empty_rows(n, self.n_rec, self.n_ev)
+        lo, hi = cfg.obs_bounds()
+        self.obs_lo, self.obs_hi = lo, hi
+        self.a = ft.empty_rows(n, self.n_rec, self.n_ev, len(lo))
         self.gs = cfg.global_settings()
         self.glx, self.glw = _GL_X, _GL_W
         self.active = np.zeros(n, dtype=np.bool_)
@@ -239,8 +246,6 @@ class FoldBatch:
         self.steps = np.zeros(n, dtype=np.int64)
         self.drift = np.zeros(n)
         self.delay: list[deque] = [deque() for _ in range(n)]
-        lo, hi = cfg.obs_bounds()
-        self.obs_lo, self.obs_hi = lo, hi
         self.measured = np.zeros(len(lo), dtype=bool)
         self.measured[:len(MEASURED)] = MEASURED
         if cfg.obs_mode == "waveform":
@@ -251,18 +256,6 @@ class FoldBatch:
         self.fold_cache: dict[tuple[float, float], tuple] = {}
 
     # ------------------------------------------------------------ mapping
-    def p_of(self, a):
-        lo, hi = self.cfg.p_range
-        return lo + (np.asarray(a) + 1.0) * 0.5 * (hi - lo)
-
-    def g_of(self, a):
-        lo, hi = self.cfg.gap_range
-        return lo + (np.asarray(a) + 1.0) * 0.5 * (hi - lo)
-
-    def s_of(self, a):
-        lo, hi = self.cfg.tension_range
-        return lo + (np.asarray(a) + 1.0) * 0.5 * (hi - lo)
-
     @staticmethod
     def norm(v, rng):
         lo, hi = rng
@@ -345,6 +338,7 @@ class FoldBatch:
                   float(self.norm(s0, cfg.tension_range)) if cfg.tension else 0.0]
             c[ft.C_A0:ft.C_A0 + 3] = a0
             c[ft.C_PA0:ft.C_PA0 + 3] = a0
+            c[ft.C_MAP] = 0.0  # the pre-roll runs at exactly (p0, g0, s0)
             if s0 != 1.0:
                 ft._set_tension(A["FV"][i], A["PAR"][i], s0)
                 c[ft.C_SCUR] = s0
@@ -368,7 +362,8 @@ class FoldBatch:
         # docs/envs.md), and one build keeps single == vector bitwise.  A
         # batch of one runs on the calling thread only (no worker wake-ups).
         args = (A["Y"], A["FV"], A["PAR"], A["CTRL"], A["SHA"], A["SHB"], A["SCR"], A["TR"], A["EV"],
-                A["TRK"], self.glx, self.glw, self.gs, A["OUT"], active)
+                A["TRK"], self.glx, self.glw, self.gs, A["OUT"], A["OBS"], self.wave_idx, self.obs_lo, self.obs_hi,
+                active)
         if self.n == 1:
             prev = numba.get_num_threads()
             numba.set_num_threads(1)
@@ -381,7 +376,9 @@ class FoldBatch:
 
     # ------------------------------------------------------------ step
     def set_actions(self, actions: np.ndarray, rows, rngs) -> None:
-        """Validated actions [N, n_act] (NaN/inf already rejected) -> commands of ``rows``."""
+        """Validated actions [N, n_act] (NaN/inf already rejected) -> controls of ``rows``.
+
+        The core maps them to commands (and adds the pressure drift)."""
         cfg = self.cfg
         act = np.clip(actions, -1.0, 1.0)
         if cfg.action_delay:
@@ -392,19 +389,18 @@ class FoldBatch:
                 eff[i] = q.popleft()
             act = eff
         C = self.a["CTRL"]
-        r = rows
-        C[r, ft.C_A0:ft.C_A0 + cfg.n_act] = act[r]
-        p = self.p_of(act[r, 0])
+        if self.n == 1:
+            C[0, ft.C_A0:ft.C_A0 + cfg.n_act] = act[0]
+            C[0, ft.C_MAP] = 1.0
+        else:
+            C[rows, ft.C_A0:ft.C_A0 + cfg.n_act] = act[rows]
+            C[rows, ft.C_MAP] = 1.0
         if cfg.pressure_drift > 0.0:
             k = math.exp(-cfg.control_dt / cfg.drift_time)
             sd = cfg.pressure_drift * math.sqrt(1.0 - k * k)
             for i in rows:
                 self.drift[i] = self.drift[i] * k + sd * rngs[i].standard_normal()
-            p = np.clip(p + self.drift[r], *cfg.p_range)
-        C[r, ft.C_PCMD] = p
-        C[r, ft.C_GCMD] = self.g_of(act[r, 1])
-        if cfg.tension:
-            C[r, ft.C_SCMD] = self.s_of(act[r, 2])
+                C[i, ft.C_PDRIFT] = self.drift[i]
         if cfg.target_schedule_every:
             for i in rows:
                 self.steps[i] += 1
@@ -425,26 +421,13 @@ class FoldBatch:
     def observations(self, rngs=None, rows=None) -> np.ndarray:
         """Observation rows [N, dim] float32 (noise drawn from rngs[i] for i in rows)."""
         cfg = self.cfg
-        O = self.a["OUT"]
-        C = self.a["CTRL"]
-        P = self.a["PAR"]
-        cols = [O[:, ft.O_F0] / 100.0, O[:, ft.O_ERR_ST] / 12.0, O[:, ft.O_OQ],
-                O[:, ft.O_SAMP] * 1e5, O[:, ft.O_SMEAN] * 1e5, O[:, ft.O_PAMP] * 1e-3,
-                O[:, ft.O_IRRT], O[:, ft.O_IRRA], O[:, ft.O_PHON],
-                self.norm(C[:, ft.C_PCUR], cfg.p_range), self.norm(C[:, ft.C_GCUR], cfg.gap_range),
-                np.log2(P[:, ft.P_TARGET] / 100.0)]
-        if cfg.tension:
-            cols.append(self.norm(C[:, ft.C_SCUR], cfg.tension_range))
-        obs = np.column_stack(cols)
-        if cfg.obs_mode == "waveform":
-            tr = self.a["TR"][:, self.wave_idx]
-            obs = np.concatenate([obs, tr[:, :, kn.TR_S] * 1e5, tr[:, :, kn.TR_P] * 1e-3], axis=1)
+        obs = self.a["OBS"]
         if cfg.obs_noise > 0.0 and rngs is not None:
+            obs = obs.copy()
             for i in rows:
                 noise = rngs[i].standard_normal(obs.shape[1]) * cfg.obs_noise
                 obs[i] += noise * self.measured
-        obs = np.nan_to_num(obs, nan=0.0, posinf=0.0, neginf=0.0)
-        np.clip(obs, self.obs_lo, self.obs_hi, out=obs)
+            np.clip(obs, self.obs_lo, self.obs_hi, out=obs)
         return obs.astype(np.float32)
 
     def info_row(self, i: int, fatal: int) -> dict:

@@ -73,14 +73,21 @@ NPAR = 17
  C_PCMD, C_GCMD, C_SCMD,  # commands of this step (set by Python)
  C_A0, C_A1, C_A2,  # normalised action of this step
  C_PA0, C_PA1, C_PA2,  # normalised action of the previous step
- ) = range(12)
-NCTRL = 12
+ C_MAP,  # 1: commands are mapped from the actions (+ drift) by the core; 0: use C_*CMD
+ C_PDRIFT,  # lung-pressure drift added to the mapped command [Pa]
+ ) = range(14)
+NCTRL = 14
 
 # global settings (one array for all rows)
 (G_TAU, G_NSTEPS, G_REC, G_SMOOTH, G_TSMOOTH, G_TTENSION, G_NACT, G_NIRR,
  G_IRR_THR, G_PHON_AREA,
- G_W_PITCH, G_E_MAX, G_W_IRR, G_W_REST, G_W_ACT, G_W_AIR, G_W_AMP) = range(17)
-NG = 17
+ G_W_PITCH, G_E_MAX, G_W_IRR, G_W_REST, G_W_ACT, G_W_AIR, G_W_AMP,
+ G_PLO, G_PHI, G_GLO, G_GHI, G_SLO, G_SHI,  # action ranges
+ G_TENSION, G_NWAVE,  # 1 with the tension action; waveform samples per signal (0: none)
+ ) = range(25)
+NG = 25
+#: observation components written by the core (features mode)
+NFEAT = 12
 
 # output row
 (O_F0, O_ERR_ST, O_OQ, O_SAMP, O_SMEAN, O_PAMP, O_IRRT, O_IRRA, O_PHON, O_CONTACT,
@@ -188,13 +195,31 @@ def reset_tracker(trk):
 
 
 @njit(cache=True)
-def step_row(y, fv, par, ctrl, sha, shb, scratch, trace, events, trk, glx, glw, gs, out):
+def _map(a, lo, hi):
+    return lo + (min(max(a, -1.0), 1.0) + 1.0) * 0.5 * (hi - lo)
+
+
+@njit(cache=True)
+def _norm(v, lo, hi):
+    return 2.0 * (v - lo) / (hi - lo) - 1.0
+
+
+@njit(cache=True)
+def step_row(y, fv, par, ctrl, sha, shb, scratch, trace, events, trk, glx, glw, gs, out,
+             obs, widx, olo, ohi):
     """One control step of one fold (see the module docstring). Returns the kernel status."""
     tau = gs[G_TAU]
     n_steps = int(gs[G_NSTEPS])
     rec = int(gs[G_REC])
     kind = int(gs[G_SMOOTH])
     span = n_steps * tau
+    # 0. commands from the normalised actions
+    if ctrl[C_MAP] > 0.5:
+        p = _map(ctrl[C_A0], gs[G_PLO], gs[G_PHI]) + ctrl[C_PDRIFT]
+        ctrl[C_PCMD] = min(max(p, gs[G_PLO]), gs[G_PHI])
+        ctrl[C_GCMD] = _map(ctrl[C_A1], gs[G_GLO], gs[G_GHI])
+        if gs[G_TENSION] > 0.5:
+            ctrl[C_SCMD] = _map(ctrl[C_A2], gs[G_SLO], gs[G_SHI])
     # 1. end values of the smoothed commands
     p_a = ctrl[C_PCUR]
     g_a = ctrl[C_GCUR]
@@ -346,7 +371,33 @@ def step_row(y, fv, par, ctrl, sha, shb, scratch, trace, events, trk, glx, glw, 
         out[O_R_AMP] = 0.0
     out[O_REWARD] = (out[O_R_PITCH] + out[O_R_IRR] + out[O_R_REST] + out[O_R_ACT]
                      + out[O_R_AIR] + out[O_R_AMP])
-    # 6. carry the smoothed values and coefficients over
+    # 6. the observation row (layout in vf_gym.envs.hold_pitch), clipped to its bounds
+    obs[0] = out[O_F0] / 100.0
+    obs[1] = out[O_ERR_ST] / 12.0
+    obs[2] = out[O_OQ]
+    obs[3] = out[O_SAMP] * 1e5
+    obs[4] = out[O_SMEAN] * 1e5
+    obs[5] = out[O_PAMP] * 1e-3
+    obs[6] = out[O_IRRT]
+    obs[7] = out[O_IRRA]
+    obs[8] = out[O_PHON]
+    obs[9] = _norm(p_b, gs[G_PLO], gs[G_PHI])
+    obs[10] = _norm(g_b, gs[G_GLO], gs[G_GHI])
+    obs[11] = math.log2(par[P_TARGET] / 100.0)
+    j = NFEAT
+    if gs[G_TENSION] > 0.5:
+        obs[j] = _norm(s_b, gs[G_SLO], gs[G_SHI])
+        j += 1
+    nw = int(gs[G_NWAVE])
+    for k in range(nw):
+        obs[j + k] = trace[widx[k], kn.TR_S] * 1e5
+        obs[j + nw + k] = trace[widx[k], kn.TR_P] * 1e-3
+    for k in range(obs.shape[0]):
+        v = obs[k]
+        if not math.isfinite(v):
+            v = 0.0
+        obs[k] = min(max(v, olo[k]), ohi[k])
+    # 7. carry the smoothed values and coefficients over
     for i in range(48):
         sha[i] = shb[i]
     ctrl[C_PCUR] = p_b
@@ -358,15 +409,16 @@ def step_row(y, fv, par, ctrl, sha, shb, scratch, trace, events, trk, glx, glw, 
 
 
 @njit(cache=True, parallel=True)
-def step_batch(Y, FV, PAR, CTRL, SHA, SHB, SCR, TR, EV, TRK, glx, glw, gs, OUT, active):
+def step_batch(Y, FV, PAR, CTRL, SHA, SHB, SCR, TR, EV, TRK, glx, glw, gs, OUT, OBS, widx, olo, ohi,
+               active):
     """:func:`step_row` over the rows with ``active[i]`` in parallel."""
     for i in prange(Y.shape[0]):
         if active[i]:
             step_row(Y[i], FV[i], PAR[i], CTRL[i], SHA[i], SHB[i], SCR[i], TR[i], EV[i], TRK[i],
-                     glx, glw, gs, OUT[i])
+                     glx, glw, gs, OUT[i], OBS[i], widx, olo, ohi)
 
 
-def empty_rows(n: int, n_rec: int, n_ev: int) -> dict[str, np.ndarray]:
+def empty_rows(n: int, n_rec: int, n_ev: int, n_obs: int) -> dict[str, np.ndarray]:
     """Preallocated per-row arrays for n folds."""
     return {
         "Y": np.zeros((n, kn.NY)),
@@ -380,4 +432,5 @@ def empty_rows(n: int, n_rec: int, n_ev: int) -> dict[str, np.ndarray]:
         "EV": np.zeros((n, n_ev, kn.NEVENT)),
         "TRK": np.zeros((n, NTRK)),
         "OUT": np.zeros((n, NOUT)),
+        "OBS": np.zeros((n, n_obs)),
     }
