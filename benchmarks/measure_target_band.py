@@ -85,6 +85,17 @@ def main() -> None:
         if f1 == 100.0 and s == 1.0:
             for p, g, f0 in pts:
                 print(f"    p={p:6.0f} Pa g={g * 1e3:.2f} mm F0={f0:6.2f} Hz")
+    # why the gap range starts at 0.18 mm: regimes and max |V1| below and at it
+    print("regimes below the gap range, p:<regime><F0 Hz>/<max |V1|> "
+          "(r regular, s subharmonic, q aperiodic, - rest, X failed at |V1| > 1.85):")
+    for g in (0.12e-3, 0.15e-3, 0.18e-3, 0.6e-3):
+        row = []
+        for p in np.linspace(250.0, 2500.0, 10):
+            tr = run(base.with_(g=g), p, v1_max=1.85)
+            sm = None if tr.failed else summarize(tr, lyapunov=False)
+            code = "X" if sm is None else ("-" if sm.regime == "rest" else f"{sm.regime[0]}{sm.f0:.0f}")
+            row.append(f"{p:.0f}:{code}/{np.abs(tr.V1).max():.2f}")
+        print(f"  g={g * 1e3:.2f} mm " + " ".join(row))
 
 
 if __name__ == "__main__":

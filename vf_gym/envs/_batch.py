@@ -93,7 +93,7 @@ class Config:
     """Validated constructor arguments (documented in :class:`HoldPitchEnv`)."""
 
     control_dt: float = 0.02
-    tau: float = 20e-6
+    tau: float = 50e-6
     p_range: tuple[float, float] = (0.0, 2500.0)
     gap_range: tuple[float, float] = (0.18e-3, 0.6e-3)
     smoothing: str = "lag"
@@ -118,7 +118,7 @@ class Config:
     init_gap: float = 0.3e-3
     preroll: float = 0.1
     v1_max: float = 1.5
-    rec_every: int = 5
+    rec_every: int = 2
     w_pitch: float = 1.0
     e_max: float = 6.0
     w_irregular: float = 1.0

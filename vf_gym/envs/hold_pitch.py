@@ -30,7 +30,9 @@ class HoldPitchEnv(gym.Env):
     impact, Eq. 27 of the paper) as a speaker does: with the subglottal (lung)
     pressure and the prephonatory glottal half-gap (adduction).  Each step
     advances the numba model by one control interval (20 ms by default; the
-    kernel loops over the 20 µs RK4 sub-steps).  The agent sees what a voice
+    kernel loops over 400 RK4 sub-steps of 50 µs: against the core's 20 µs
+    default this changes F0 and OQ by at most 2e-8 over the action box,
+    ``benchmarks/substep_check.py``).  The agent sees what a voice
     lab can measure, features of the glottal area S(t) and of the glottal
     pressure p(t) over the recent cycles, and must hold a target F0 while
     staying out of the chaotic and subharmonic regimes, without wasting air.
@@ -139,7 +141,7 @@ class HoldPitchEnv(gym.Env):
 
     ``gymnasium.make("vf_gym/HoldPitch-v0", **kwargs)`` with any of:
     ``render_mode`` (None, "rgb_array", "human"), ``control_dt`` (0.02 s, a
-    multiple of ``tau``), ``tau`` (20e-6 s RK4 sub-step), ``p_range``,
+    multiple of ``tau``), ``tau`` (50e-6 s RK4 sub-step), ``p_range``,
     ``gap_range``, ``smoothing``, ``t_smooth``, ``f1``, ``f2`` (100, 105 Hz),
     ``randomize_tuning``, ``f1_range`` ((90, 130) Hz), ``ratio_range``
     ((1.03, 1.08), f2/f1), ``tension``, ``tension_range``, ``t_tension``,
@@ -149,8 +151,8 @@ class HoldPitchEnv(gym.Env):
     in observation units), ``action_delay`` (0 control steps),
     ``pressure_drift`` (0 Pa: std of an Ornstein–Uhlenbeck drift of the lung
     pressure with time constant ``drift_time`` = 0.5 s), ``init_p_lungs``,
-    ``init_gap``, ``preroll``, ``v1_max``, ``rec_every`` (5 sub-steps between
-    trace samples), the reward weights above, ``irr_threshold``, ``n_irr``
+    ``init_gap``, ``preroll``, ``v1_max``, ``rec_every`` (2 sub-steps = 100 µs
+    between trace samples), the reward weights above, ``irr_threshold``, ``n_irr``
     (6) and ``fold`` (a :class:`vf_gym.FoldParams`; its tuning is replaced by
     f1, f2).  A bad argument raises ``ValueError`` naming it.
 
