@@ -167,7 +167,8 @@ def fig9(curves: list[dict], path: str | Path | None = None):
         ax.plot([r["u0_ms"] for r in reg], [r["f0_hz"] for r in reg],
                 styles.get(round(fd["gap_mm"], 3), ":"), marker=markers.get(float(fd["f1_hz"]), "o"),
                 ms=3, lw=1.0, color=col)
-        ax.plot([r["u0_ms"] for r in oth], [r["f0_hz"] for r in oth], "x", ms=4, color=col, alpha=0.6)
+        ax.plot([r["u0_ms"] for r in oth], [r["f0_hz"] * max(1, r["period"]) for r in oth], "x", ms=4,
+                color=col, alpha=0.6)
     for f1 in sorted({float(c.get("fold", c)["f1_hz"]) for c in curves}):
         ax.plot([], [], "-", marker=markers.get(f1, "o"), color=colours.get(f1),
                 label=f"f1/f2 = {f1:g}/{f1 + 5:g} Hz")

@@ -47,7 +47,7 @@ PAPER = {
 #: tolerances of the checks (also printed in the report)
 TOL = {"table1_rel": 0.15, "fig10_onset_lps": 0.02, "fig10_onset_oq_min": 0.9,
        "fig10_regular_to_lps": 0.40, "fig10_oq_min_range": (0.55, 0.75), "fig10_chaos_by_lps": 0.50,
-       "fig9_rel_to_f1": 0.15, "fig11_sigma_range_pa": (2000.0, 4000.0)}
+       "fig9_rel_to_f1": 0.15, "fig5_rel": 0.25, "fig11_sigma_range_pa": (2000.0, 4000.0)}
 
 TUNINGS = ((100.0, 105.0), (150.0, 155.0), (200.0, 205.0))
 
@@ -134,7 +134,7 @@ def ramp_tasks(quick: bool) -> dict[str, list[dict]]:
             dict(base10, tau=20e-6, label="tau = 20 µs (the paper's step)"),
             dict(base10, settle_max=0.0, label="fixed 0.5 s hold (no settling)"),
             dict(base10, hold=1.0, transient=0.5, label="hold 1.0 s, transient 0.5 s"),
-            dict(base10, seed=1e-5 * (1 + 1e-9), label="seed 10 µm × (1 + 1e-9)"),
+            dict(base10, seed=10 * 1e-6, label="seed 10·1e-6 m (1e-5 m but for the last bit)"),
         ]
     du = 0.25 if quick else 0.1
     span = 2.5
@@ -184,11 +184,19 @@ def _regular_band(steps: list[dict]) -> list[dict]:
 
 
 def fig9_summary(curves: list[dict]) -> list[dict]:
-    """Per curve: the main regular band (from the first regular step to the first non-regular one)."""
+    """Per curve: F0 of the regular steps with impacts (the oscillations Fig. 9 plots).
+
+    Subharmonic steps below the first aperiodic step (near the onset, with grazing impacts) and the
+    aperiodic steps are listed, not used.
+    """
     rows = []
     for c in curves:
         fd = c["fold"]
-        reg = _regular_band(c["steps"])
+        up = [r for r in c["steps"] if r["direction"] == "up"]
+        stop = next((r["u0_ms"] for r in up if r["regime"] in ("chaotic", "quasiperiodic", "failed")), math.inf)
+        reg = [r for r in up if r["regime"] == "regular" and (r["sigma_max_pa"] or 0) > 0]
+        sub = [r["u0_ms"] for r in up if r["regime"] == "subharmonic" and r["u0_ms"] < stop]
+        irregular = [r["u0_ms"] for r in up if r["regime"] in ("chaotic", "quasiperiodic", "failed")]
         if not reg:
             rows.append({"f1_hz": fd["f1_hz"], "f2_hz": fd["f2_hz"], "gap_mm": fd["gap_mm"], "n_regular": 0})
             continue
@@ -201,7 +209,9 @@ def fig9_summary(curves: list[dict]) -> list[dict]:
                      "f0_min_hz": float(f0.min()), "f0_max_hz": float(f0.max()),
                      "slope_hz_per_ms": slope,
                      "max_rel_dev_from_f1": float(np.max(np.abs(f0 - fd["f1_hz"])) / fd["f1_hz"]),
-                     "regimes": sorted({r["regime"] for r in c["steps"]})})
+                     "regimes": sorted({r["regime"] for r in c["steps"]}),
+                     "subharmonic_u0_ms": sub, "first_aperiodic_u0_ms": None if math.isinf(stop) else stop,
+                     "aperiodic_u0_ms": irregular})
     return rows
 
 
@@ -261,12 +271,14 @@ def checks(res: dict) -> list[dict]:
                         "divergence only at g ≤ 0.1 mm", ok))
     ps = [p["p_crit_pa"] for c in res["fig5"] for p in c["points"] if p["kind"] == "flutter"]
     qs = [p["q_crit_lps"] for c in res["fig5"] for p in c["points"] if p["kind"] == "flutter"]
-    out.append(_chk("Fig. 5: range of P_sub,crit (Pa), g = 0.2–1 mm", "150–900",
-                    f"{min(ps):.0f}–{max(ps):.0f}", "same order: ends within a factor 2", 75 <= min(ps) <= 300
-                    and 450 <= max(ps) <= 1800))
-    out.append(_chk("Fig. 5: range of Q_crit (l/s), g = 0.2–1 mm", "0.1–0.9",
-                    f"{min(qs):.3f}–{max(qs):.3f}", "same order: ends within a factor 2",
-                    0.05 <= min(qs) <= 0.2 and 0.45 <= max(qs) <= 1.8))
+    for what, lo_p, hi_p, vals, unit in (("P_sub,crit", 150.0, 900.0, ps, "Pa"),
+                                        ("Q_crit", 0.1, 0.9, qs, "l/s")):
+        for end, paper, ours in (("lower", lo_p, min(vals)), ("upper", hi_p, max(vals))):
+            rel = (ours - paper) / paper
+            out.append(_chk(f"Fig. 5: {end} end of the {what} range over g = 0.2–1 mm and the three "
+                            f"tunings ({unit})", paper, round(ours, 3), f"within {TOL['fig5_rel']:.0%} "
+                            "(the paper states the range in its text)", abs(rel) <= TOL["fig5_rel"],
+                            f"{rel:+.0%}"))
     s6 = res["fig6"]["summary"]
     out.append(_chk("Fig. 6: Q at U0 = 1.6 m/s, g = 0.2 mm (l/s)", 0.18, round(s6["q_lps"], 4),
                     "within 0.01 l/s (Eq. 31)", abs(s6["q_lps"] - 0.18) <= 0.01))
@@ -312,12 +324,13 @@ def checks(res: dict) -> list[dict]:
             out.append(_chk(f"Fig. 9: f1/f2 = {row['f1_hz']:g}/{row['f2_hz']:g} Hz, g = {row['gap_mm']:g} mm",
                             "F0 near f1, rises slightly", "no regular step", "", False))
             continue
-        ok = row["f0_last_hz"] > row["f0_first_hz"] and row["max_rel_dev_from_f1"] <= t["fig9_rel_to_f1"]
+        ok = row["slope_hz_per_ms"] > 0 and row["max_rel_dev_from_f1"] <= t["fig9_rel_to_f1"]
         out.append(_chk(f"Fig. 9: f1/f2 = {row['f1_hz']:g}/{row['f2_hz']:g} Hz, g = {row['gap_mm']:g} mm",
                         "F0 near f1, f2; rises slightly with U0",
-                        f"F0 {row['f0_first_hz']:.1f} → {row['f0_last_hz']:.1f} Hz over U0 "
+                        f"F0 {row['f0_first_hz']:.1f} → {row['f0_last_hz']:.1f} Hz (range {row['f0_min_hz']:.1f}–"
+                        f"{row['f0_max_hz']:.1f}, slope {row['slope_hz_per_ms']:+.1f} Hz per m/s) over U0 "
                         f"{row['u0_first_ms']:.2f}–{row['u0_last_ms']:.2f} m/s",
-                        f"rises, and within {t['fig9_rel_to_f1']:.0%} of f1", ok))
+                        f"linear-fit slope > 0, and within {t['fig9_rel_to_f1']:.0%} of f1", ok))
     lo, hi = t["fig11_sigma_range_pa"]
     sms = [(r["sigma_max_regular_pa"], r["gap_mm"]) for r in res["fig11_summary"] if r["sigma_max_regular_pa"]]
     sm = max(sms) if sms else None
@@ -506,7 +519,10 @@ def report_markdown(res: dict, command: str) -> str:
           f"{min(p['g_mm'] for p in flu) if flu else '—'} | "
           + " / ".join(_fmt(at.get(g)) for g in (0.2, 0.5, 1.0)) + " |")
     a("\nPaper (Sec. 5.1): divergence at narrow gaps (g ≲ 0.1 mm, ERRATA item 7), flutter above; "
-      "U0F rises with g and is lower when f2 approaches f1.\n")
+      "U0F rises with g and is lower when f2 approaches f1. vf-gym agrees on both trends. It differs for "
+      "f2 = 160 Hz at the widest gaps, where a real eigenvalue crosses first again (divergence at the g "
+      "listed above, U0,crit ≈ 11 m/s); the flutter boundary itself continues above it. Whether the paper's "
+      "map covers that corner cannot be read from its text.\n")
     a("![Fig. 5](fig5.png)\n")
     a("| f1/f2 (Hz) | P_sub,crit at g = 0.2 → 1.0 mm (Pa) | Q_crit (l/s) |")
     a("|---|---|---|")
@@ -514,8 +530,12 @@ def report_markdown(res: dict, command: str) -> str:
         pts = [p for p in c["points"] if p["kind"] == "flutter"]
         a(f"| {c['f1_hz']:g}/{c['f2_hz']:g} | {pts[0]['p_crit_pa']:.0f} → {pts[-1]['p_crit_pa']:.0f} | "
           f"{pts[0]['q_crit_lps']:.3f} → {pts[-1]['q_crit_lps']:.3f} |")
-    a("\nPaper: 0.15–0.9 kPa and 0.1–0.9 l/s. The model's upper ends (g = 1 mm, f1 = 200 Hz) reach "
-      "higher than the paper's ranges; see the comparison table.\n")
+    c100 = res["fig5"][0]["points"][-1]
+    a("\nPaper: 0.15–0.9 kPa and 0.1–0.9 l/s. The lower ends agree (they are the Table 1 values). "
+      f"For 100/105 Hz the model stays inside the paper's ranges up to g = 1 mm ({c100['p_crit_pa']:.0f} Pa, "
+      f"{c100['q_crit_lps']:.3f} l/s); the excess at the upper end comes from the 150/155 and 200/205 Hz "
+      "tunings at the widest gaps, whose thresholds rise faster with g than the paper's ranges allow. "
+      "The paper's Fig. 5 is not tabulated, so where inside the figure the curves part cannot be said.\n")
     # Fig 6-8
     s6 = res["fig6"]["summary"]
     a("## Figs. 6–8: the example run (U0 = 1.6 m/s, g = 0.2 mm, f1/f2 = 100/105 Hz)\n")
@@ -555,7 +575,20 @@ def report_markdown(res: dict, command: str) -> str:
           f"{r['u0_last_ms']:.2f} | {r['f0_first_hz']:.1f} → {r['f0_last_hz']:.1f} | {r['f0_min_hz']:.1f}–"
           f"{r['f0_max_hz']:.1f} | {r['slope_hz_per_ms']:.2f} | {', '.join(r['regimes'])} |")
     a("\nEach curve is a quasi-static up ramp in U0 from just below the linear threshold, 2.5 m/s wide "
-      "(hold 0.5 s, transient 0.25 s). Paper: F0 close to f1 and f2, rising slightly with U0.\n")
+      "(hold 0.5 s, transient 0.25 s). The F0 columns use every regular step with impacts (a regular "
+      "step after an aperiodic range can belong to another attractor). Paper: F0 close to f1 and f2, "
+      "rising slightly with U0.\n")
+    subs = [(r, r["subharmonic_u0_ms"]) for r in res["fig9_summary"] if r.get("subharmonic_u0_ms")]
+    if subs:
+        a("Steps classified subharmonic inside the regular range (× in the figure, plotted at the marker "
+          "F0): " + "; ".join(f"{r['f1_hz']:g}/{r['f2_hz']:g} Hz, g = {r['gap_mm']:g} mm: U0 = "
+                              + ", ".join(f"{u:.1f}" for u in us) + " m/s" for r, us in subs)
+          + ". They lie near the onset, where the impacts graze (σ_max of a few hundred Pa). In the one "
+          "examined (150/155 Hz, g = 0.3 mm, U0 = 2.1 m/s, 4 s from rest) the period is constant to six "
+          "digits and only the peak Hertz force alternates by ≈ 0.5 % from cycle to cycle, which exceeds "
+          "the period test's 0.2 % tolerance: a weak period-2 modulation of the impacts, or a very slow "
+          "transient, rather than a true subharmonic of the motion. The paper reports subharmonic regimes "
+          "in Fig. 9's context only for f2 far from f1 (f1 = 100, f2 = 150 Hz).\n")
     # Fig 10
     f = res["fig10"]["features"]
     st = res["fig10"]["settings"]
@@ -589,8 +622,13 @@ def report_markdown(res: dict, command: str) -> str:
     a(f"| last oscillating step going down (l/s) | slightly below the onset (small hysteresis) | "
       f"{f['last_oscillation_down_q_lps']} |")
     a(f"| levels where the up and down regimes differ (l/s) | — | {', '.join(map(str, f['regime_differs_down_q_lps'])) or 'none'} |")
-    a(f"| |V1| beyond {0.5} (w ≪ H0 plainly violated) from (l/s) | — | {f['beyond_small_slope_from_q_lps']} |")
-    a("")
+    a(f"| \\|V1\\| beyond 0.5 (w ≪ H0 plainly violated) from (l/s) | — | {f['beyond_small_slope_from_q_lps']} |")
+    a("\nBelow the onset: at 0.17 l/s (below Q_crit = 0.178 l/s) the 10 µm seed is still ringing, weakly "
+      "damped, and the core's rest test (peak-to-peak V2 < 1 µm) calls it regular without impacts (OQ = 1); "
+      "just above Q_crit the oscillation grows from below 1 µm too slowly to leave 'rest' within the hold, "
+      "so the first step with impacts is the next one. With a fixed 0.5 s hold (no settling, sensitivity "
+      "table) the 0.19 l/s step is still in its transient and the onset moves to 0.20 l/s with OQ 0.87: "
+      "the onset OQ ≥ 0.9 depends on letting that transient die.\n")
     a(_fig10_prose(res))
     if res["fig10_sensitivity"]:
         a("\n**Sensitivity of the Fig. 10 features** (same ramp, one setting changed):\n")
@@ -633,7 +671,8 @@ def report_markdown(res: dict, command: str) -> str:
       "vf-gym sweep --figure 9 --plot fig9.png; vf-gym sweep --figure 11 --plot fig11.png\n```\n")
     tm = res["timings"]
     a(f"Timings of this run: linear model {tm['linear_s']:.1f} s, Figs. 6–8 {tm['fig6_8_s']:.1f} s, ramps "
-      f"{tm['ramps_s']:.1f} s ({res['meta']['executor']} executor, workers = {res['meta']['workers']}).\n")
+      f"{tm['ramps_s']:.1f} s ({res['meta']['executor']} executor, workers = "
+      f"{res['meta']['workers'] or 'default, min(2, CPU count)'}).\n")
     return "\n".join(L)
 
 
