@@ -1,0 +1,254 @@
+"""Train Stable-Baselines3 PPO on a HoldPitch env through the native vector env's SB3 adapter.
+
+    python agents/train_ppo.py --env vf_gym/HoldPitch-v0 --seed 0 --total-steps 400000 \
+        --out runs/ppo_HoldPitch-v0 [--save agents/pretrained/ppo_HoldPitch-v0.zip] \
+        [--tensorboard runs/tb] [--set learning_rate=1e-4 --set n_envs=8]
+
+Hyperparameters live in :class:`PPOConfig` (override any field with
+``--set name=value``, or ``--config file.json``).  The env is
+``vf_gym.envs.sb3.HoldPitchSB3VecEnv`` (``agents/sb3_vec.py`` falls back to
+its own adapter when that module is missing), wrapped in ``VecNormalize``
+(observations and rewards).  The run folder gets:
+
+* ``model.zip`` – the final policy;
+* ``vecnormalize.pkl`` (SB3's ``VecNormalize.save``) and
+  ``vecnormalize.json`` (the observation mean/var, read by
+  ``agents/evaluate.py``);
+* ``progress.csv`` – one row per rollout: steps, wall time, steps/s, mean
+  episode return, and the rollout's pitch metrics (stochastic actions, after
+  the first 0.1 s of each episode), plotted by ``agents/plot_training.py``;
+* ``checkpoints/`` – every ``checkpoint_every`` steps, with VecNormalize;
+* ``config.json`` – the configuration and the exact command.
+
+Threads: torch runs on one thread (``torch.set_num_threads(1)``); the env's
+numba core is parallel over the rows (``NUMBA_NUM_THREADS``, 2 here).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import shutil
+import sys
+import time
+from dataclasses import asdict, dataclass, field, fields
+from pathlib import Path
+
+import numpy as np
+
+if __package__ in (None, ""):  # run as a script: python agents/train_ppo.py
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+
+@dataclass
+class PPOConfig:
+    """PPO hyperparameters and run settings (SB3 names where they exist)."""
+
+    env_id: str = "vf_gym/HoldPitch-v0"
+    seed: int = 0
+    total_steps: int = 400_000
+    n_envs: int = 16
+    n_steps: int = 256  # per env and rollout: 4096 samples per update
+    batch_size: int = 512
+    n_epochs: int = 10
+    learning_rate: float = 3e-4
+    lr_final_frac: float = 0.1  # linear decay of the learning rate to this fraction
+    gamma: float = 0.98
+    gae_lambda: float = 0.95
+    clip_range: float = 0.2
+    ent_coef: float = 0.0
+    vf_coef: float = 0.5
+    max_grad_norm: float = 0.5
+    net_arch: list = field(default_factory=lambda: [64, 64])
+    log_std_init: float = -1.0
+    norm_obs: bool = True
+    norm_reward: bool = True
+    clip_obs: float = 10.0
+    checkpoint_every: int = 100_000
+    torch_threads: int = 1
+    env_kwargs: dict = field(default_factory=dict)
+
+    def override(self, items: list[str]) -> None:
+        kinds = {f.name: f for f in fields(self)}
+        for it in items:
+            if "=" not in it:
+                raise ValueError(f"--set {it!r}: expected name=value")
+            k, v = it.split("=", 1)
+            if k not in kinds:
+                raise ValueError(f"--set {k!r}: unknown field; expected one of {sorted(kinds)}")
+            cur = getattr(self, k)
+            if isinstance(cur, bool):
+                val = v.lower() in ("1", "true", "yes")
+            elif isinstance(cur, (list, dict)):
+                val = json.loads(v)
+            else:
+                val = type(cur)(v)
+            setattr(self, k, val)
+
+
+def save_obs_norm(vn, path: Path) -> None:
+    """The observation statistics of a VecNormalize as JSON (read by agents/evaluate.py)."""
+    path.write_text(json.dumps({
+        "obs_mean": vn.obs_rms.mean.tolist(), "obs_var": vn.obs_rms.var.tolist(),
+        "clip_obs": float(vn.clip_obs), "epsilon": float(vn.epsilon),
+    }, indent=1) + "\n")
+
+
+def make_callbacks(run: Path, cfg: PPOConfig):
+    from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback
+
+    from agents.evaluate import SILENT_CENTS, SKIP_S
+
+    class ProgressCSV(BaseCallback):
+        """Per-rollout training metrics from the env infos -> progress.csv (and the SB3 logger)."""
+
+        def _on_training_start(self) -> None:
+            n = self.training_env.num_envs
+            self.t0 = time.perf_counter()
+            self.ret = np.zeros(n)
+            self.elapsed = np.zeros(n, dtype=np.int64)
+            self.dt = 0.02
+            self.f = open(run / "progress.csv", "w", newline="")
+            self.w = csv.writer(self.f)
+            self.w.writerow(["timesteps", "wall_s", "steps_per_s", "episodes", "ep_return_mean",
+                             "median_abs_cents", "frac_within_20_cents", "frac_nonregular", "frac_silent"])
+            self._clear()
+
+        def _clear(self):
+            self.rets, self.cents, self.nonreg = [], [], []
+
+        def _on_step(self) -> bool:
+            infos = self.locals["infos"]
+            dones = self.locals["dones"]
+            raw = self.training_env.get_original_reward() if hasattr(
+                self.training_env, "get_original_reward") else self.locals["rewards"]
+            self.ret += raw
+            self.elapsed += 1
+            for i, inf in enumerate(infos):
+                if self.elapsed[i] * self.dt > SKIP_S + 1e-9:
+                    ph = bool(inf["phonating"]) and inf["f0_hz"] > 0
+                    c = abs(1200 * np.log2(inf["f0_hz"] / inf["target_hz"])) if ph else SILENT_CENTS
+                    self.cents.append(min(c, SILENT_CENTS))
+                    self.nonreg.append(ph and inf["regime"] != "regular")
+                if dones[i]:
+                    self.rets.append(self.ret[i])
+                    self.ret[i] = 0.0
+                    self.elapsed[i] = 0
+            return True
+
+        def _on_rollout_end(self) -> None:
+            c = np.asarray(self.cents) if self.cents else np.array([np.nan])
+            wall = time.perf_counter() - self.t0
+            row = [self.num_timesteps, round(wall, 2), round(self.num_timesteps / max(wall, 1e-9), 1),
+                   len(self.rets), float(np.mean(self.rets)) if self.rets else float("nan"),
+                   float(np.median(c)), float(np.mean(c <= 20.0)),
+                   float(np.mean(self.nonreg)) if self.nonreg else float("nan"),
+                   float(np.mean(c >= SILENT_CENTS))]
+            self.w.writerow(row)
+            self.f.flush()
+            for k, v in zip(["ep_return_mean", "median_abs_cents", "frac_within_20_cents"], row[4:7]):
+                self.logger.record(f"vf_gym/{k}", v)
+            self._clear()
+
+        def _on_training_end(self) -> None:
+            self.f.close()
+
+    ck = CheckpointCallback(save_freq=max(cfg.checkpoint_every // cfg.n_envs, 1),
+                            save_path=str(run / "checkpoints"), name_prefix="ppo",
+                            save_vecnormalize=True)
+    return [ProgressCSV(), ck]
+
+
+def train(cfg: PPOConfig, out: str | Path, tensorboard: str | None = None, progress_bar: bool = True,
+          command: str = "") -> dict:
+    """Train PPO with ``cfg``; writes the run folder ``out`` and returns a summary dict."""
+    import torch
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.utils import set_random_seed
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    from agents.sb3_vec import make_sb3_vec_env
+
+    torch.set_num_threads(cfg.torch_threads)
+    run = Path(out)
+    run.mkdir(parents=True, exist_ok=True)
+    (run / "config.json").write_text(json.dumps({"config": asdict(cfg), "command": command}, indent=2) + "\n")
+    set_random_seed(cfg.seed)
+    venv = make_sb3_vec_env(cfg.env_id, cfg.n_envs, seed=cfg.seed, **cfg.env_kwargs)
+    venv = VecNormalize(venv, norm_obs=cfg.norm_obs, norm_reward=cfg.norm_reward, clip_obs=cfg.clip_obs,
+                        gamma=cfg.gamma)
+    # building the env runs the numba core once, whose threading layer resets
+    # torch's intra-op threads (seen: 1 -> 2); set them again afterwards
+    venv.reset()
+    torch.set_num_threads(cfg.torch_threads)
+    if tensorboard:
+        try:
+            import tensorboard as _tb  # noqa: F401
+        except ImportError:
+            print("tensorboard is not installed; --tensorboard ignored", file=sys.stderr)
+            tensorboard = None
+    lr0, frac = cfg.learning_rate, cfg.lr_final_frac
+    model = PPO(
+        "MlpPolicy", venv, learning_rate=lambda p: lr0 * (frac + (1.0 - frac) * p),
+        n_steps=cfg.n_steps, batch_size=cfg.batch_size, n_epochs=cfg.n_epochs, gamma=cfg.gamma,
+        gae_lambda=cfg.gae_lambda, clip_range=cfg.clip_range, ent_coef=cfg.ent_coef, vf_coef=cfg.vf_coef,
+        max_grad_norm=cfg.max_grad_norm, seed=cfg.seed, device="cpu", tensorboard_log=tensorboard,
+        policy_kwargs={"net_arch": list(cfg.net_arch), "log_std_init": cfg.log_std_init}, verbose=0,
+    )
+    t0 = time.perf_counter()
+    model.learn(total_timesteps=cfg.total_steps, callback=make_callbacks(run, cfg), progress_bar=progress_bar)
+    wall = time.perf_counter() - t0
+    model.save(run / "model.zip")
+    venv.save(str(run / "vecnormalize.pkl"))
+    save_obs_norm(venv, run / "vecnormalize.json")
+    summary = {"timesteps": int(model.num_timesteps), "wall_s": round(wall, 1),
+               "steps_per_s": round(model.num_timesteps / wall, 1), "torch_threads": torch.get_num_threads()}
+    (run / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    venv.close()
+    return summary
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description="Train PPO on a HoldPitch env.")
+    p.add_argument("--env", default=None, help="env id (default: PPOConfig.env_id)")
+    p.add_argument("--seed", type=int, default=None)
+    p.add_argument("--total-steps", type=int, default=None)
+    p.add_argument("--config", default=None, help="JSON file of PPOConfig fields")
+    p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", help="override a field")
+    p.add_argument("--out", default=None, help="run folder (default runs/ppo_<env>_s<seed>)")
+    p.add_argument("--save", default=None,
+                   help="also copy the policy to this .zip with its .vecnormalize.json/.pkl beside it")
+    p.add_argument("--tensorboard", default=None, help="TensorBoard log folder (optional)")
+    p.add_argument("--no-progress", action="store_true")
+    a = p.parse_args(argv)
+    cfg = PPOConfig()
+    if a.config:
+        cfg.override([f"{k}={json.dumps(v) if isinstance(v, (list, dict)) else v}"
+                      for k, v in json.loads(Path(a.config).read_text()).items()])
+    cfg.override(a.set)
+    if a.env:
+        cfg.env_id = a.env
+    if a.seed is not None:
+        cfg.seed = a.seed
+    if a.total_steps is not None:
+        cfg.total_steps = a.total_steps
+    short = cfg.env_id.split("/")[-1]
+    out = Path(a.out or f"runs/ppo_{short}_s{cfg.seed}")
+    command = "python agents/train_ppo.py " + " ".join(argv if argv is not None else sys.argv[1:])
+    summary = train(cfg, out, a.tensorboard, progress_bar=not a.no_progress, command=command)
+    print(json.dumps(summary))
+    if a.save:
+        dst = Path(a.save)
+        dst.parent.mkdir(parents=True, exist_ok=True)
+        stem = dst.name.removesuffix(".zip")
+        shutil.copy(out / "model.zip", dst)
+        shutil.copy(out / "vecnormalize.json", dst.with_name(stem + ".vecnormalize.json"))
+        shutil.copy(out / "vecnormalize.pkl", dst.with_name(stem + ".vecnormalize.pkl"))
+        shutil.copy(out / "progress.csv", dst.with_name(stem + ".progress.csv"))
+        print(f"saved {dst}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
