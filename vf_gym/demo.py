@@ -1,13 +1,28 @@
 """``make demo``: the main job on its built-in default.
 
-Until a pretrained agent ships, the demo is the paper's Fig. 6 simulation
-(U0 = 1.6 m/s, g = 0.2 mm, f1/f2 = 100/105 Hz): it prints the measured
-numbers beside the paper's and writes the Fig. 6 panels.
+Two sections (``python -m vf_gym.demo --out out``):
+
+1. **Core** (``--core`` runs only this): the paper's Fig. 6 simulation
+   (U0 = 1.6 m/s, g = 0.2 mm, f1/f2 = 100/105 Hz): the measured numbers beside
+   the paper's, and the Fig. 6 panels (``out/fig6.png``).
+2. **Agent** (``--agent`` runs only this): the shipped PPO policy
+   ``agents/pretrained/ppo_HoldPitch-v0.zip`` holds a few targets on
+   ``vf_gym/HoldPitch-v0``, one 5 s episode per target.  It prints a table
+   per target (target, achieved F0 as the median measured F0 after the first
+   0.1 s, median |error| in cents, the fraction within ±20 cents and the
+   regime fractions: regular, irregular, silent) and writes
+   ``out/demo_agent.png``: F0 against the target over time, the glottal-area
+   waveform S(t) over the last 50 ms of each episode, and the actions (lung
+   pressure and half-gap).  ``--policy scripted`` runs the scripted pressure
+   controller of ``agents/baselines.py`` instead (also the fallback when no
+   policy file is found).
 """
 
 from __future__ import annotations
 
 import argparse
+import sys
+import time
 from pathlib import Path
 
 from .analysis import summarize
@@ -15,13 +30,13 @@ from .params import FoldParams
 from .simulate import simulate
 from .stability import critical_velocity
 
+REPO = Path(__file__).resolve().parents[1]
+DEFAULT_POLICY = REPO / "agents" / "pretrained" / "ppo_HoldPitch-v0.zip"
+#: demo targets as positions in the env's target band (log scale)
+TARGET_POSITIONS = (0.1, 0.3, 0.5, 0.7, 0.9)
 
-def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--out", default="out", help="output folder (default out/)")
-    a = p.parse_args(argv)
-    out = Path(a.out)
-    out.mkdir(parents=True, exist_ok=True)
+
+def core_section(out: Path) -> None:
     fold = FoldParams(g=0.2e-3)
     tr = simulate(fold, u0=1.6, duration=1.0)
     s = summarize(tr)
@@ -36,7 +51,7 @@ def main(argv: list[str] | None = None) -> int:
         ("P_sub,crit (Pa), Table 1", "152", f"{c.p_sub:.1f} ({c.kind})"),
     ]
     w = max(len(r[0]) for r in rows)
-    print("Fig. 6 case: U0 = 1.6 m/s, g = 0.2 mm, f1 = 100 Hz, f2 = 105 Hz (second half of 1 s)")
+    print("== 1. Core: Fig. 6 case: U0 = 1.6 m/s, g = 0.2 mm, f1 = 100 Hz, f2 = 105 Hz (second half of 1 s)")
     print(f"{'quantity':<{w}}  {'paper':<18} vf-gym")
     for q, pv, v in rows:
         print(f"{q:<{w}}  {pv:<18} {v}")
@@ -47,6 +62,119 @@ def main(argv: list[str] | None = None) -> int:
     path = out / "fig6.png"
     fig6(replace(tr, data=tr.data[tr.t <= 0.12]), path)
     print(f"wrote {path}")
+
+
+def agent_section(out: Path, policy_spec: str | None = None, env_id: str = "vf_gym/HoldPitch-v0") -> list[dict]:
+    import math
+
+    import gymnasium as gym
+    import numpy as np
+
+    if str(REPO) not in sys.path:
+        sys.path.insert(0, str(REPO))
+    try:
+        import torch
+
+        torch.set_num_threads(1)
+        from agents.baselines import ScriptedPressureController
+        from agents.evaluate import SKIP_S, SB3Policy, run_episode, step_metrics
+    except ImportError as e:  # pragma: no cover
+        print(f"== 2. Agent: skipped ({e}; install the 'rl' extra and run from the repository)")
+        return []
+    import vf_gym  # noqa: F401
+
+    spec = policy_spec or str(DEFAULT_POLICY)
+    if spec != "scripted" and not Path(spec).exists():
+        print(f"(no policy at {spec}; using the scripted pressure controller)")
+        spec = "scripted"
+    env = gym.make(env_id)
+    cfg = env.unwrapped.cfg
+    policy = ScriptedPressureController(n_act=cfg.n_act) if spec == "scripted" else SB3Policy(spec)
+    lo, hi = cfg.target_band(cfg.f1)
+    targets = [math.exp(math.log(lo) + u * (math.log(hi) - math.log(lo))) for u in TARGET_POSITIONS]
+    label = "scripted controller" if spec == "scripted" else Path(spec).name
+    print(f"== 2. Agent: {label} on {env_id}, one 5 s episode per target (metrics after the first {SKIP_S} s)")
+    rows, runs = [], []
+    t0 = time.perf_counter()
+    for k, target in enumerate(targets):
+        log, area = run_episode(env, policy, seed=20_000 + k,
+                                options={"target": target, "f1": cfg.f1, "f2": cfg.f2}, record_area=True)
+        m = step_metrics([log])
+        t = np.asarray(log.t)
+        f0 = np.asarray(log.f0)[t > SKIP_S + 1e-9]
+        f0 = f0[f0 > 0]
+        rows.append({"target_hz": target, "f0_hz": float(np.median(f0)) if len(f0) else 0.0,
+                     "median_abs_cents": m["median_abs_cents"], "frac_within_20_cents": m["frac_within_20_cents"],
+                     "frac_regular": 1.0 - m["frac_nonregular"] - m["frac_silent"],
+                     "frac_irregular": m["frac_nonregular"], "frac_silent": m["frac_silent"],
+                     "termination": log.termination})
+        runs.append((log, area))
+    wall = time.perf_counter() - t0
+    env.close()
+    hdr = (f"{'target (Hz)':>11}  {'F0 (Hz)':>8}  {'|err| (c)':>9}  {'±20 c':>6}  "
+           f"{'regular':>7}  {'irregular':>9}  {'silent':>6}")
+    print(hdr)
+    for r in rows:
+        print(f"{r['target_hz']:11.2f}  {r['f0_hz']:8.2f}  {r['median_abs_cents']:9.2f}  "
+              f"{r['frac_within_20_cents']:6.3f}  {r['frac_regular']:7.3f}  {r['frac_irregular']:9.3f}  "
+              f"{r['frac_silent']:6.3f}" + ("" if r["termination"] == "none" else f"  ({r['termination']})"))
+    print(f"({len(targets)} episodes of {cfg.control_dt * len(runs[0][0].t):.1f} s simulated in {wall:.1f} s)")
+    path = out / "demo_agent.png"
+    _agent_figure(runs, cfg, label, path)
+    print(f"wrote {path}")
+    return rows
+
+
+def _agent_figure(runs, cfg, label: str, path: Path) -> None:
+    import numpy as np
+
+    from .plots import _plt
+
+    plt = _plt()
+    fig, ax = plt.subplots(4, 1, figsize=(9, 10), constrained_layout=True)
+    colors = plt.cm.viridis(np.linspace(0.05, 0.9, len(runs)))
+    p_lo, p_hi = cfg.p_range
+    g_lo, g_hi = cfg.gap_range
+    for (log, area), c in zip(runs, colors):
+        t = np.asarray(log.t)
+        f0 = np.where(np.asarray(log.f0) > 0, log.f0, np.nan)
+        ax[0].plot(t, f0, color=c, lw=1.2, label=f"target {log.target:.1f} Hz")
+        ax[0].plot(t, log.target_t, color=c, lw=0.8, ls="--")
+        # glottal area over the last 50 ms of the episode
+        tr = np.concatenate(area[-3:]) if area else np.zeros((0, 2))
+        if len(tr):
+            tt = (tr[:, 0] - tr[-1, 0]) * 1e3
+            m = tt >= -50
+            ax[1].plot(tt[m], tr[m, 1] * 1e6, color=c, lw=1.0)
+        a = np.asarray(log.actions, dtype=np.float64)
+        ax[2].plot(t, p_lo + (np.clip(a[:, 0], -1, 1) + 1) / 2 * (p_hi - p_lo), color=c, lw=1.0)
+        ax[3].plot(t, (g_lo + (np.clip(a[:, 1], -1, 1) + 1) / 2 * (g_hi - g_lo)) * 1e3, color=c, lw=1.0)
+    ax[0].set(xlabel="t (s)", ylabel="F0 (Hz)", title=f"{label} on HoldPitch-v0: measured F0 (solid) and target (dashed)")
+    ax[0].legend(fontsize=8, ncol=3)
+    ax[1].set(xlabel="t − t_end (ms)", ylabel="S (mm²)", title="glottal area, last 50 ms of each episode")
+    ax[2].set(xlabel="t (s)", ylabel="P_lungs command (Pa)", title="actions: lung pressure")
+    ax[3].set(xlabel="t (s)", ylabel="half-gap command (mm)", title="actions: glottal half-gap")
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--out", default="out", help="output folder (default out/)")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--core", action="store_true", help="only the Fig. 6 core simulation")
+    g.add_argument("--agent", action="store_true", help="only the pretrained-agent section")
+    p.add_argument("--policy", default=None,
+                   help=f"SB3 .zip or 'scripted' (default {DEFAULT_POLICY.relative_to(REPO)})")
+    a = p.parse_args(argv)
+    out = Path(a.out)
+    out.mkdir(parents=True, exist_ok=True)
+    if not a.agent:
+        core_section(out)
+    if not a.core:
+        if not a.agent:
+            print()
+        agent_section(out, a.policy)
     return 0
 
 
