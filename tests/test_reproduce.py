@@ -152,3 +152,12 @@ def test_reproduce_full_under_15_minutes(tmp_path):
     t = time.time()
     reproduce(tmp_path, quick=False, workers=2)
     assert time.time() - t < 15 * 60
+
+
+def test_cli_reproduce_quick_strict(tmp_path, capsys):
+    # the acceptance checks (Table 1, Fig. 10) must match; --strict turns a difference into exit status 1
+    assert main(["reproduce", "--out", str(tmp_path), "--quick", "--strict", "--executor", "serial",
+                 "--no-progress"]) == 0
+    out = capsys.readouterr().out
+    assert "matches  Fig. 10: onset Q" in out
+    assert (tmp_path / "report.md").exists()

@@ -121,3 +121,12 @@ def test_step_rows_have_named_units():
         assert k in row
     assert row["q_lps"] == pytest.approx(0.30)
     assert np.isfinite(row["p_lungs_pa"]) and row["p_lungs_pa"] > 0
+
+
+def test_progress_bars_do_not_change_results(capsys):
+    tasks = small_tasks()[:2]
+    quiet = run_tasks(ramp_task, tasks, executor="serial")
+    loud = run_tasks(ramp_task, tasks, executor="serial", progress=True)
+    assert loud == quiet
+    r = ramp(FOLD03, [0.25e-3], down=False, progress=True)
+    assert r.rows() == ramp(FOLD03, [0.25e-3], down=False).rows()

@@ -121,6 +121,35 @@ def harmonics(freq: np.ndarray, level: np.ndarray, f0: float, n: int = 10) -> li
     return out
 
 
+def onset_evidence(seed: float = 1e-5, tau: float = DEFAULT_TAU) -> dict:
+    """Is there hysteresis at the onset (Fig. 10, g = 0.3 mm)?  Long runs either side of Q_crit.
+
+    * from rest + seed at Q = 0.18 l/s (just above Q_crit): when do impacts start, and what regime
+      is reached after 6 s;
+    * from the limit cycle at 0.19 l/s, dropped to 0.175 and 0.17 l/s: does an oscillation survive
+      3 s (peak-to-peak V2 over the first and the last 0.5 s)?
+    """
+    from . import kernel as kn
+    from .sweeps import RAMP_V1_MAX
+
+    fold = FoldParams().with_(f1=100.0, f2=105.0, g=0.3e-3)
+    tr = simulate(fold, q=0.18e-3, duration=6.0, w0=(seed, seed), v1_max=RAMP_V1_MAX, tau=tau)
+    closes = tr.events[tr.events[:, 1] == kn.EV_CLOSE]
+    s = summarize(tr, 5.0, lyapunov=False)
+    out = {"q018_first_impact_s": float(closes[0, 0]) if len(closes) else None,
+           "q018_regime_after_5s": s.regime, "q018_period": s.period, "q018_oq": s.oq,
+           "q018_sigma_max_pa": s.sigma_max}
+    cyc = simulate(fold, q=0.19e-3, duration=2.0, w0=(seed, seed), v1_max=RAMP_V1_MAX, tau=tau)
+    for q in (0.175, 0.17):
+        t2 = simulate(fold, q=q * 1e-3, duration=3.0, state=cyc.state, v1_max=RAMP_V1_MAX, tau=tau)
+        first = t2.t < t2.t[0] + 0.5
+        last = t2.t >= t2.t[-1] - 0.5
+        key = f"q{int(round(q * 1000)):03d}"
+        out[f"{key}_v2_ptp_first_um"] = float(np.ptp(t2.V2[first]) * 1e6)
+        out[f"{key}_v2_ptp_last_um"] = float(np.ptp(t2.V2[last]) * 1e6)
+    return out
+
+
 # ---------------------------------------------------------------- ramps (Figs. 9–11)
 def ramp_tasks(quick: bool) -> dict[str, list[dict]]:
     """The ramp tasks of Figs. 9, 10, 11 (and, unless quick, the Fig. 10 sensitivity ramps)."""
@@ -315,6 +344,14 @@ def checks(res: dict) -> list[dict]:
     out.append(_chk("Fig. 10: hysteresis of the chaos boundary (lowest chaotic Q going down) (l/s)",
                     "0.43 (chaos up from 0.46)", f"{cd} (chaos up from {ch})",
                     "down boundary below the up boundary", cd is not None and ch is not None and cd < ch - 1e-9))
+    oe = res.get("fig10_onset")
+    if oe:
+        survives = oe["q170_v2_ptp_last_um"] > 1.0
+        out.append(_chk("Fig. 10: hysteresis of Q_crit (an oscillation surviving below the up-ramp onset)",
+                        "small hysteresis", f"from the 0.19 l/s limit cycle, V2 peak-to-peak falls from "
+                        f"{oe['q170_v2_ptp_first_um']:.0f} to {oe['q170_v2_ptp_last_um']:.2g} µm in 3 s at "
+                        f"0.17 l/s and to {oe['q175_v2_ptp_last_um']:.2g} µm at 0.175 l/s",
+                        "an oscillation (> 1 µm) survives 3 s below the onset", survives))
     out.append(_chk("Fig. 10: P_lungs at the chaos boundary (Pa)", 1300.0,
                     None if f["chaos_up_p_lungs_pa"] is None else round(f["chaos_up_p_lungs_pa"], 0),
                     "within 15 % (ERRATA: the paper's 1.3 kPa ↔ 0.42 l/s by Eq. 30)",
@@ -383,6 +420,7 @@ def compute(quick: bool = False, *, executor: str = "process", workers: int | No
     res["fig10_sensitivity"] = ramps.get("fig10_sensitivity", [])
     res["fig9"] = ramps["fig9"]
     res["fig11"] = ramps["fig11"]
+    res["fig10_onset"] = onset_evidence()
     res["fig9_summary"] = fig9_summary(res["fig9"])
     res["fig11_summary"] = fig11_summary(res["fig11"])
     res["checks"] = checks(res)
@@ -623,6 +661,15 @@ def report_markdown(res: dict, command: str) -> str:
       f"{f['last_oscillation_down_q_lps']} |")
     a(f"| levels where the up and down regimes differ (l/s) | — | {', '.join(map(str, f['regime_differs_down_q_lps'])) or 'none'} |")
     a(f"| \\|V1\\| beyond 0.5 (w ≪ H0 plainly violated) from (l/s) | — | {f['beyond_small_slope_from_q_lps']} |")
+    oe = res["fig10_onset"]
+    a(f"\nOnset hysteresis, by long runs: from rest with the seed at 0.18 l/s the first impact comes after "
+      f"{_fmt(oe['q018_first_impact_s'], 3)} s and after 5 s the motion is {oe['q018_regime_after_5s']} "
+      f"(period {oe['q018_period']}, OQ {_fmt(oe['q018_oq'])}, σ_max {_fmt(oe['q018_sigma_max_pa'], 3)} Pa), the "
+      "same state the down ramp finds at 0.18 l/s: the up/down difference there is growth time, not "
+      "bistability. Dropped from the 0.19 l/s limit cycle, the oscillation dies at 0.175 l/s "
+      f"({oe['q175_v2_ptp_first_um']:.0f} → {oe['q175_v2_ptp_last_um']:.2g} µm peak-to-peak V2 in 3 s) and at "
+      f"0.17 l/s ({oe['q170_v2_ptp_first_um']:.0f} → {oe['q170_v2_ptp_last_um']:.2g} µm). So the model has "
+      "no onset hysteresis wider than ≈ 0.005 l/s, where the paper saw a small one.\n")
     a("\nBelow the onset: at 0.17 l/s (below Q_crit = 0.178 l/s) the 10 µm seed is still ringing, weakly "
       "damped, and the core's rest test (peak-to-peak V2 < 1 µm) calls it regular without impacts (OQ = 1); "
       "just above Q_crit the oscillation grows from below 1 µm too slowly to leave 'rest' within the hold, "
