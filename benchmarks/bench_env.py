@@ -28,6 +28,7 @@ import time
 os.environ.setdefault("NUMBA_NUM_THREADS", "2")
 
 import gymnasium as gym  # noqa: E402
+import numba  # noqa: E402
 import numpy as np  # noqa: E402
 
 import vf_gym  # noqa: E402,F401
@@ -75,7 +76,7 @@ def bench_single(n_steps: int) -> dict:
     tr = np.empty_like(A["TR"][0])
     ev = np.empty_like(A["EV"][0])
     sc = np.zeros(64)
-    for _ in range(3):
+    for _ in range(5):
         env.reset(seed=0)
         t = time.perf_counter()
         for a in acts:
@@ -93,25 +94,32 @@ def bench_single(n_steps: int) -> dict:
         ys = [r[0].copy()[None] for r in rec]
         out = np.zeros((1, 3), dtype=np.int64)
         TR, EV, SC, FV = tr[None].copy(), ev[None].copy(), sc[None].copy(), fv[None].copy()
+        prev = numba.get_num_threads()
+        numba.set_num_threads(1)  # as the single env does for its batch of one
         t = time.perf_counter()
         for y, (_, sa, sb, pa, pb, ga, gb) in zip(ys, rec):
             kn.advance_batch(y, FV, sa[None], sb[None], np.array([pa]), np.array([pb]), np.array([ga]),
                              np.array([gb]), kn.SMOOTH_LAG, cfg.t_smooth, cfg.tau, cfg.n_steps,
                              cfg.rec_every, TR, EV, SC, out)
         best_kb = min(best_kb, (time.perf_counter() - t) / n_steps)
+        numba.set_num_threads(prev)
     return {"env_step_us": best_env * 1e6, "kernel_us": best_k * 1e6, "ratio": best_env / best_k,
             "kernel_batch_us": best_kb * 1e6, "ratio_batch": best_env / best_kb,
             "steps_per_s": 1.0 / best_env}
 
 
-def time_loop(step_fn, reset_fn, acts) -> float:
-    reset_fn()
-    for a in acts[:3]:
-        step_fn(a)
-    t = time.perf_counter()
-    for a in acts:
-        step_fn(a)
-    return time.perf_counter() - t
+def time_loop(step_fn, reset_fn, acts, repeats: int = 3) -> float:
+    """Best of ``repeats`` timed passes (the machine is shared: the minimum is the least disturbed)."""
+    best = np.inf
+    for _ in range(repeats):
+        reset_fn()
+        for a in acts[:3]:
+            step_fn(a)
+        t = time.perf_counter()
+        for a in acts:
+            step_fn(a)
+        best = min(best, time.perf_counter() - t)
+    return best
 
 
 def bench_vector(ns, n_steps: int) -> list[dict]:
@@ -136,7 +144,7 @@ def bench_vector(ns, n_steps: int) -> list[dict]:
         t_loop = time_loop(loop_step, loop_reset, acts)
         sync = gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="sync")
         t_sync = time_loop(sync.step, lambda s=sync: s.reset(seed=0), acts)
-        per = lambda t: t / (n_steps * n) * 1e6  # noqa: E731
+        per = lambda t, n=n: t / (n_steps * n) * 1e6  # noqa: E731
         rows.append({"N": n, "native_us_per_fold": per(t_vec), "loop_us_per_fold": per(t_loop),
                      "sync_us_per_fold": per(t_sync), "speedup_vs_loop": t_loop / t_vec,
                      "speedup_vs_sync": t_sync / t_vec,
@@ -148,14 +156,14 @@ def bench_vector(ns, n_steps: int) -> list[dict]:
 
 def bench_pendulum(n_steps: int) -> float:
     env = gym.make("Pendulum-v1")
-    env.reset(seed=0)
     a = np.zeros(1, dtype=np.float32)
-    t = time.perf_counter()
-    for _ in range(n_steps):
+
+    def step(_):
         _, _, te, tr, _ = env.step(a)
         if te or tr:
             env.reset()
-    return (time.perf_counter() - t) / n_steps * 1e6
+
+    return time_loop(step, lambda: env.reset(seed=0), range(n_steps)) / n_steps * 1e6
 
 
 COLD = """

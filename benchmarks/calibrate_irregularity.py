@@ -25,13 +25,12 @@ os.environ.setdefault("NUMBA_NUM_THREADS", "2")
 
 import gymnasium as gym  # noqa: E402
 import numpy as np  # noqa: E402
+from measure_target_band import run  # noqa: E402
 
 import vf_gym  # noqa: E402,F401
 from vf_gym.analysis import summarize  # noqa: E402
 from vf_gym.envs import features as ft  # noqa: E402
 from vf_gym.params import FoldParams  # noqa: E402
-
-from measure_target_band import run  # noqa: E402
 
 
 def first_diff(trk) -> float:

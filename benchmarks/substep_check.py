@@ -14,10 +14,10 @@ import os
 
 os.environ.setdefault("NUMBA_NUM_THREADS", "2")
 
+from measure_target_band import run  # noqa: E402
+
 from vf_gym.analysis import summarize  # noqa: E402
 from vf_gym.params import FoldParams  # noqa: E402
-
-from measure_target_band import run  # noqa: E402
 
 POINTS = [(300, 0.3e-3), (600, 0.3e-3), (1000, 0.4e-3), (1500, 0.5e-3), (500, 0.2e-3), (900, 0.25e-3),
           (1900, 0.6e-3), (400, 0.18e-3)]

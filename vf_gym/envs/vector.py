@@ -24,7 +24,7 @@ from gymnasium.vector.utils import batch_space
 
 from . import features as ft
 from ._batch import Config, FoldBatch
-from .hold_pitch import HoldPitchEnv, check_action
+from .hold_pitch import check_action
 
 
 class HoldPitchVectorEnv(VectorEnv):

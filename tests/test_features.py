@@ -1,0 +1,60 @@
+"""The env's streaming cycle tracker against the offline analysis, and the irregularity measure."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import vf_gym  # noqa: F401
+from vf_gym.analysis import cycles
+from vf_gym.envs import features as ft
+from vf_gym.params import FoldParams
+from vf_gym.simulate import simulate
+
+
+def ring(values_T, values_A=None):
+    trk = np.zeros(ft.NTRK)
+    ft.reset_tracker(trk)
+    values_A = values_T if values_A is None else values_A
+    for k, (T, A) in enumerate(zip(values_T, values_A)):
+        o = ft.K_RING + (k % ft.NC) * ft.NCF
+        trk[o + ft.C_T] = T
+        trk[o + ft.C_SMAX] = A
+        trk[ft.K_HEAD] = (k + 1) % ft.NC
+        trk[ft.K_NCYC] = k + 1
+    return trk
+
+
+def test_irregularity_limits():
+    assert ft._irregularity(ring([0.01] * 10), ft.C_T, 6) == 0.0
+    # a linear drift has no second difference
+    drift = list(0.01 * (1 + 0.01 * np.arange(10)))
+    assert ft._irregularity(ring(drift), ft.C_T, 6) < 1e-12
+    # period 2 (subharmonic): every cycle differs from both neighbours
+    p2 = [0.009, 0.011] * 5
+    assert ft._irregularity(ring(p2), ft.C_T, 6) == pytest.approx(0.2, rel=1e-9)
+    # fewer than 3 cycles: 0
+    assert ft._irregularity(ring([0.01, 0.02]), ft.C_T, 6) == 0.0
+
+
+def test_tracker_matches_offline_analysis():
+    """F0 and OQ of the env (streamed from kernel events) equal vf_gym.analysis on the same run."""
+    p0, g0 = 1250.0, 0.39e-3
+    env = gym.make("vf_gym/HoldPitch-v0", smoothing="hold", preroll=0.1)
+    obs, info = env.reset(seed=0, options={"p_lungs": p0, "gap": g0})
+    a = np.zeros(2, dtype=np.float32)  # maps to (1250 Pa, 0.39 mm)
+    for _ in range(10):
+        obs, r, te, tr, info = env.step(a)
+    b = env.unwrapped._b
+    t_env = b.a["Y"][0, ft.kn.ITIME]
+    assert info["p_lungs_pa"] == pytest.approx(p0) and info["gap_mm"] == pytest.approx(g0 * 1e3)
+    trace = simulate(FoldParams().with_(g=g0), p_lungs=p0, duration=t_env, tau=env.unwrapped.cfg.tau,
+                     v1_max=1.5)
+    cyc = cycles(trace)
+    keep = cyc.t_end <= t_env + 1e-12
+    T = cyc.period[keep][-4:]
+    oq = cyc.oq[keep][-4:]
+    assert info["f0_hz"] == pytest.approx(1.0 / T.mean(), rel=1e-6)
+    assert info["oq"] == pytest.approx(oq.mean(), abs=1e-4)
+    assert info["regime"] == "regular"
