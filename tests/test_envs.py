@@ -319,3 +319,27 @@ def test_sb3_ppo_smoke():
 
     venv = HoldPitchSB3VecEnv("vf_gym/HoldPitch-v0", num_envs=2)
     PPO("MlpPolicy", venv, n_steps=16, batch_size=16, n_epochs=1, device="cpu").learn(32)
+
+
+def test_vector_equals_single_with_realism_options():
+    kw = dict(obs_noise=0.02, action_delay=1, pressure_drift=80.0, target_schedule_every=2,
+              randomize_tuning=True, loudness_target=15e-6)
+    n, steps = 3, 6
+    acts = np.random.default_rng(9).uniform(-0.7, 0.3, (steps, n, 2)).astype(np.float32)
+    venv = HoldPitchVectorEnv(num_envs=n, **kw)
+    obs, _ = venv.reset(seed=100)
+    V = [obs]
+    for a in acts:
+        V.append(venv.step(a)[0])
+    for i in range(n):
+        env = gym.make("vf_gym/HoldPitch-v0", **kw)
+        rows = [env.reset(seed=100 + i)[0]]
+        targets = set()
+        for a in acts[:, i]:
+            o, r, te, tr, info = env.step(a)
+            rows.append(o)
+            targets.add(info["target_hz"])
+            assert info["reward_loudness"] < 0.0
+        assert len(targets) > 1  # the schedule moved the target
+        for k, o in enumerate(rows):
+            np.testing.assert_array_equal(V[k][i], o)
