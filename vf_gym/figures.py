@@ -209,7 +209,8 @@ def fig11(curves: list[dict], path: str | Path | None = None):
 
 
 # ---------------------------------------------------------------- Fig. 10
-def fig10(ramp: dict, path: str | Path | None = None, *, title: str | None = None):
+def fig10(ramp: dict, path: str | Path | None = None, *, title: str | None = None,
+          xlim: tuple[float, float] | None = None):
     """The Fig. 10 ramp: OQ, F0 and the per-cycle maximum area against Q, up and down.
 
     ``ramp``: :meth:`vf_gym.sweeps.Ramp.as_dict`.  Up steps are filled circles,
@@ -221,7 +222,9 @@ def fig10(ramp: dict, path: str | Path | None = None, *, title: str | None = Non
                             gridspec_kw={"height_ratios": [1.3, 1, 1.2]})
     steps = ramp["steps"]
     cyc = ramp.get("cycle_area_max_mm2") or [[] for _ in steps]
-    shift = {"up": -0.0015, "down": 0.0015}
+    qs = np.unique(np.round([r["q_lps"] for r in steps if (xlim is None or xlim[0] <= r["q_lps"] <= xlim[1])], 9))
+    dq = float(np.min(np.diff(qs))) if len(qs) > 1 else 0.01
+    shift = {"up": -0.15 * dq, "down": 0.15 * dq}
     for direction, marker, fill in (("up", "o", True), ("down", "s", False)):
         idx = [i for i, r in enumerate(steps) if r["direction"] == direction]
         for key, ax in (("oq", axs[0]), ("f0_hz", axs[1])):
@@ -252,6 +255,8 @@ def fig10(ramp: dict, path: str | Path | None = None, *, title: str | None = Non
     axs[0].legend(ncol=4, loc="lower left")
     axs[0].set_ylabel("open quotient OQ")
     axs[0].set_ylim(0.3, 1.05)
+    if xlim is not None:
+        axs[0].set_xlim(*xlim)
     axs[1].set_ylabel("$F_0$ (Hz; per marker cycle)")
     axs[2].set_ylabel("per-cycle max area S (mm$^2$)")
     axs[2].set_xlabel("mean flow rate Q (l/s)")

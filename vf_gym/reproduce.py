@@ -158,6 +158,9 @@ def ramp_tasks(quick: bool) -> dict[str, list[dict]]:
     base10 = {"f1": 100.0, "f2": 105.0, "gap_mm": 0.3, "drive": "q", "values": q10,
               "hold": 0.5, "transient": 0.25, "settle_max": 2.0}
     tasks["fig10"] = [base10]
+    # the regular → chaos boundary at 0.001 l/s resolution, up and down (continuing from 0.30 l/s)
+    fine = [float(v) * 1e-3 for v in list(levels(0.30, 0.42, 0.01)) + list(levels(0.421, 0.470, 0.001))]
+    tasks["fig10_fine"] = [dict(base10, values=fine, label="fine ramp, 0.001 l/s steps from 0.42 l/s")]
     if not quick:
         tasks["fig10_sensitivity"] = [
             dict(base10, tau=20e-6, label="tau = 20 µs (the paper's step)"),
@@ -418,6 +421,7 @@ def compute(quick: bool = False, *, executor: str = "process", workers: int | No
     timings["ramps_s"] = time.time() - t
     res["fig10"] = ramps["fig10"][0]
     res["fig10_sensitivity"] = ramps.get("fig10_sensitivity", [])
+    res["fig10_fine"] = ramps["fig10_fine"][0]
     res["fig9"] = ramps["fig9"]
     res["fig11"] = ramps["fig11"]
     res["fig10_onset"] = onset_evidence()
@@ -489,6 +493,11 @@ def write_files(res: dict, out: Path) -> dict[str, str]:
     for i, sr in enumerate(res["fig10_sensitivity"]):
         figures.fig10(sr, out / f"fig10_sensitivity_{i + 1}.png", title=f"Fig. 10 sensitivity: {sr['label']}")
         files[f"fig10_sensitivity_{i + 1}.png"] = f"fig10_sensitivity_{i + 1}.png"
+    figures.fig10(res["fig10_fine"], out / "fig10_fine.png",
+                  title="Fig. 10 detail: the regular → chaos boundary in 0.001 l/s steps, up and down",
+                  xlim=(0.4185, 0.4715))
+    files["fig10_fine.png"] = "fig10_fine.png"
+    csv_rows("fig10_fine.csv", res["fig10_fine"]["steps"])
     figures.fig11(res["fig11"], out / "fig11.png")
     files["fig11.png"] = "fig11.png"
     csv_rows("fig11.csv", [dict(r, gap_mm=c["fold"]["gap_mm"]) for c in res["fig11"] for r in c["steps"]])
@@ -677,6 +686,26 @@ def report_markdown(res: dict, command: str) -> str:
       "table) the 0.19 l/s step is still in its transient and the onset moves to 0.20 l/s with OQ 0.87: "
       "the onset OQ ≥ 0.9 depends on letting that transient die.\n")
     a(_fig10_prose(res))
+    ff = res["fig10_fine"]
+    fst = [r for r in ff["steps"] if r["q_lps"] > 0.4195]
+    fe = ff["features"]
+    windows_up = [f"{r['q_lps']:.3f} ({r['regime']}, period {r['period']})" for r in fst
+                  if r["direction"] == "up" and r["q_lps"] > (fe["first_irregular_up_q_lps"] or 9)
+                  and r["regime"] in ("regular", "subharmonic", "quasiperiodic")]
+    a(f"\n**The boundary at 0.001 l/s resolution** ([figure](fig10_fine.png), fig10_fine.csv): the same ramp, "
+      f"continued from 0.30 l/s in 0.01 l/s steps to 0.42 l/s and then in 0.001 l/s steps to 0.47 l/s and "
+      f"back. Going up, the cycle stays period 1 to {fe['regular_until_q_lps']} l/s (F0 sliding from "
+      + " → ".join(f"{r['f0_hz']:.1f}" for r in fst if r["direction"] == "up" and r["regime"] == "regular"
+                   and r["q_lps"] in (fst[0]["q_lps"], fe["regular_until_q_lps"]))
+      + f" Hz) and is {fe['first_irregular_up_regime']} at {fe['first_irregular_up_q_lps']} l/s; going down, chaos "
+      f"lasts to {fe['chaos_down_lowest_q_lps']} l/s. "
+      + ("No period doubling or quasi-periodic band precedes the chaos. "
+         if fe["first_irregular_up_regime"] == "chaotic" else "")
+      + ("The boundary is the same in both directions to 0.001 l/s. "
+         if fe["chaos_down_lowest_q_lps"] == fe["first_irregular_up_q_lps"] else
+         "The boundary differs between the directions. ")
+      + "Non-chaotic steps inside the "
+      "chaotic range going up: " + (", ".join(windows_up) or "none") + ".\n")
     if res["fig10_sensitivity"]:
         a("\n**Sensitivity of the Fig. 10 features** (same ramp, one setting changed):\n")
         a("| variant | onset (l/s) | OQ at onset | regular to (l/s) | OQ min | chaos up from (l/s) | "
