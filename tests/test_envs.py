@@ -37,8 +37,9 @@ def rollout(env, actions, seed):
 
 # ------------------------------------------------------------------ checkers
 @pytest.mark.parametrize("env_id", IDS)
-def test_gymnasium_check_env(env_id):
-    env = gym.make(env_id)
+@pytest.mark.parametrize("render_mode", [None, "rgb_array"])
+def test_gymnasium_check_env(env_id, render_mode):
+    env = gym.make(env_id, render_mode=render_mode)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         gym_check_env(env.unwrapped)
