@@ -58,3 +58,19 @@ def test_tracker_matches_offline_analysis():
     assert info["f0_hz"] == pytest.approx(1.0 / T.mean(), rel=1e-6)
     assert info["oq"] == pytest.approx(oq.mean(), abs=1e-4)
     assert info["regime"] == "regular"
+
+
+@pytest.mark.parametrize("s", [0.8, 1.0, 1.7, 2.4])
+def test_tension_matches_structure(s):
+    """The core's tension update equals fold_vector(..., stiffness_scale=s) (K and B)."""
+    from vf_gym import kernel as kn
+    from vf_gym.envs._batch import Config, FoldBatch
+    from vf_gym.simulate import fold_vector
+
+    b = FoldBatch(Config(tension=True), 1)
+    fold, fv, par, _ = b._fold_rows(100.0, 105.0)
+    fv = fv.copy()
+    ft._set_tension(fv, par, s)
+    ref = fold_vector(fold, v1_max=1.5, stiffness_scale=s)
+    np.testing.assert_allclose(fv[kn.F_K:kn.F_K + 4], ref[kn.F_K:kn.F_K + 4], rtol=1e-9)
+    np.testing.assert_allclose(fv[kn.F_B:kn.F_B + 4], ref[kn.F_B:kn.F_B + 4], rtol=1e-9, atol=1e-12)
