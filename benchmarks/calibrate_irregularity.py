@@ -8,9 +8,9 @@ Cases, all through ``vf_gym/HoldPitch-v0`` itself (the feature as the agent sees
 * pressure steps of ±100 and ±200 Pa from regular points: max irr over the
   0.4 s after the step, for the default lag smoothing and for "hold" (a jump);
 * gap steps of ±0.05 and ±0.1 mm, likewise;
-* chaos: constant actions at points the core model's period detector
-  (:func:`vf_gym.analysis.summarize` over 0.6 s) finds aperiodic, median irr
-  over 0.2–0.8 s.
+* chaos: constant actions at points the core model
+  (:func:`vf_gym.analysis.summarize` over 0.6 s, with the Lyapunov exponent)
+  finds not regular, median irr over 0.2–0.8 s.
 
 irr = max(irr_T, irr_A); it prints the distribution of each case.  Alongside,
 the plain cycle-to-cycle first differences (mean |x_i − x_{i−1}| / mean x, max over T and S_max) are printed for comparison.
@@ -123,15 +123,16 @@ def main() -> None:
             tr = run(base.with_(g=g), p)
             if tr.failed:
                 continue
-            sm = summarize(tr, lyapunov=False)
-            if sm.regime == "regular":
+            sm = summarize(tr, lyapunov=True)
+            if sm.regime in ("regular", "rest"):
                 continue
             env.reset(seed=0, options={"p_lungs": p, "gap": g})
             r = hold(env, p, g, 40)
             vals = [x[0] for x in r[10:] if x[2] != "rest"]
             if vals:
                 ch.append(float(np.median(vals)))
-                print(f"  aperiodic p={p} Pa g={g * 1e3:.2f} mm ({sm.regime}, period {sm.period}): "
+                lam = "" if sm.lyapunov is None else f", lyapunov {sm.lyapunov:.0f}/s"
+                print(f"  aperiodic p={p} Pa g={g * 1e3:.2f} mm ({sm.regime}, period {sm.period}{lam}): "
                       f"median irr {ch[-1]:.3f}, env regimes {sorted(set(x[2] for x in r[10:]))}")
     summary("aperiodic (core model), median per point", ch)
 

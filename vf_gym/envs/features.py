@@ -313,8 +313,8 @@ def step_row(y, fv, par, ctrl, sha, shb, scratch, trace, events, trk, glx, glw, 
         out[O_PAMP] = 0.0
         out[O_SMAX] = 0.0
     ncyc = int(trk[K_NCYC])
-    tlast = _last_mean(trk, C_T, 1)
-    recent = trk[K_TMARK] >= 0.0 and (t1 - trk[K_TMARK]) < max(2.5 * tlast, 0.005)
+    tmean = _last_mean(trk, C_T, 4)
+    recent = trk[K_TMARK] >= 0.0 and (t1 - trk[K_TMARK]) < max(3.0 * tmean, 0.01)
     phon = ncyc >= 3 and recent and out[O_SAMP] > gs[G_PHON_AREA]
     nirr = int(gs[G_NIRR])
     out[O_IRRT] = _irregularity(trk, C_T, nirr)

@@ -88,8 +88,9 @@ class HoldPitchEnv(gym.Env):
     ``obs_mode="waveform"`` appends ``n_wave`` (32) samples of S(t) over the
     last step [10 mm², 0..10] and then ``n_wave`` samples of p(t) [kPa,
     -20..20].  Every component is clipped to its bounds.  Phonating means: at
-    least 3 complete cycles since reset, a cycle marker within the last 2.5
-    periods, and an area amplitude above 0.05 mm².  The irregularity of a
+    least 3 complete cycles since reset, a cycle marker (maximum of V2)
+    within the last max(3 mean periods, 10 ms), and an area amplitude above
+    0.05 mm² over the step.  The irregularity of a
     series x_i over the last 6 cycles is mean_i |x_i − (x_{i−1}+x_{i+1})/2| /
     mean(x); the regime is ``"irregular"`` when max(irr_T, irr_A) exceeds
     ``irr_threshold`` (0.12), calibrated in ``docs/envs.md`` (limit cycles
