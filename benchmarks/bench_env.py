@@ -33,6 +33,7 @@ import numpy as np  # noqa: E402
 
 import vf_gym  # noqa: E402,F401
 from vf_gym import kernel as kn  # noqa: E402
+from vf_gym.aero import _GL_W, _GL_X, PROBE_OFFSET, shape_coefficients  # noqa: E402
 from vf_gym.envs import features as ft  # noqa: E402
 
 ENV_ID = "vf_gym/HoldPitch-v0"
@@ -72,6 +73,9 @@ def bench_single(n_steps: int) -> dict:
     best_env = np.inf
     best_k = np.inf
     best_kb = np.inf
+    best_ks = np.inf
+    fold = u._b.folds[0]
+    geo = fold.geometry
     fv = A["FV"][0].copy()
     tr = np.empty_like(A["TR"][0])
     ev = np.empty_like(A["EV"][0])
@@ -91,20 +95,31 @@ def bench_single(n_steps: int) -> dict:
                        cfg.n_steps, cfg.rec_every, tr, ev, sc)
         best_k = min(best_k, (time.perf_counter() - t) / n_steps)
         # the same calls through the kernel's own batch entry point at N = 1
-        ys = [r[0].copy()[None] for r in rec]
+        # (arguments prebuilt outside the timed loop)
         out = np.zeros((1, 3), dtype=np.int64)
         TR, EV, SC, FV = tr[None].copy(), ev[None].copy(), sc[None].copy(), fv[None].copy()
+        args = [(r[1][None], r[2][None], np.array([r[3]]), np.array([r[4]]), np.array([r[5]]),
+                 np.array([r[6]]), float(r[6]), np.empty(48)) for r in rec]
         prev = numba.get_num_threads()
         numba.set_num_threads(1)  # as the single env does for its batch of one
-        t = time.perf_counter()
-        for y, (_, sa, sb, pa, pb, ga, gb) in zip(ys, rec):
-            kn.advance_batch(y, FV, sa[None], sb[None], np.array([pa]), np.array([pb]), np.array([ga]),
-                             np.array([gb]), kn.SMOOTH_LAG, cfg.t_smooth, cfg.tau, cfg.n_steps,
-                             cfg.rec_every, TR, EV, SC, out)
-        best_kb = min(best_kb, (time.perf_counter() - t) / n_steps)
+        for with_shape in (False, True):
+            ys = [r[0].copy()[None] for r in rec]
+            t = time.perf_counter()
+            for y, (sa, sb, pa, pb, ga, gb, g, shb) in zip(ys, args):
+                if with_shape:  # the aerodynamic coefficients at the new gap (aero.shape_coefficients)
+                    shape_coefficients(geo.L, geo.h, fold.L1, fold.l, geo.a1, geo.a2, g,
+                                       geo.L - PROBE_OFFSET, _GL_X, _GL_W, shb)
+                kn.advance_batch(y, FV, sa, sb, pa, pb, ga, gb, kn.SMOOTH_LAG, cfg.t_smooth, cfg.tau,
+                                 cfg.n_steps, cfg.rec_every, TR, EV, SC, out)
+            dt = (time.perf_counter() - t) / n_steps
+            if with_shape:
+                best_ks = min(best_ks, dt)
+            else:
+                best_kb = min(best_kb, dt)
         numba.set_num_threads(prev)
     return {"env_step_us": best_env * 1e6, "kernel_us": best_k * 1e6, "ratio": best_env / best_k,
             "kernel_batch_us": best_kb * 1e6, "ratio_batch": best_env / best_kb,
+            "kernel_shape_us": best_ks * 1e6, "ratio_shape": best_env / best_ks,
             "steps_per_s": 1.0 / best_env}
 
 
@@ -196,6 +211,8 @@ def main() -> None:
           f"ratio {s['ratio']:.3f} (target <= 1.3)")
     print(f"  vs kernel.advance_batch at N=1 (the faster, prange'd build of the same kernel): "
           f"{s['kernel_batch_us']:.1f} us; ratio {s['ratio_batch']:.3f}")
+    print(f"  vs that plus the aerodynamic shape coefficients at each new gap: "
+          f"{s['kernel_shape_us']:.1f} us; ratio {s['ratio_shape']:.3f}")
     pend = bench_pendulum(2000)
     print(f"Pendulum-v1: {pend:.1f} us/step; HoldPitch single step = {s['env_step_us'] / pend:.1f}x Pendulum")
     for r in bench_vector((1, 8, 64, 256), n_vec):
