@@ -344,3 +344,11 @@ def test_vector_equals_single_with_realism_options():
         assert len(targets) > 1  # the schedule moved the target
         for k, o in enumerate(rows):
             np.testing.assert_array_equal(V[k][i], o)
+
+
+def test_failed_preroll_ends_first_step():
+    env = gym.make("vf_gym/HoldPitch-v0", preroll=0.3)
+    obs, info = env.reset(seed=0, options={"p_lungs": 2500.0, "gap": 0.6e-3})
+    assert np.all(np.isfinite(obs)) and info["termination_reason"] == "v1_bound"
+    obs, r, te, tr, info = env.step(np.zeros(2, dtype=np.float32))
+    assert te and info["termination_reason"] == "v1_bound" and np.isfinite(r)
