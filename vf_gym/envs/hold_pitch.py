@@ -125,7 +125,9 @@ class HoldPitchEnv(gym.Env):
     (``init_p_lungs`` = 500 Pa, ``init_gap`` = 0.3 mm, tension 1), so the first
     observation already reports phonation.  ``reset(options=...)`` accepts
     ``target`` [Hz], ``f1``, ``f2`` [Hz], ``p_lungs`` [Pa], ``gap`` [m] and
-    ``tension``.
+    ``tension``.  If the pre-roll itself leaves the model's validity (an
+    extreme initial point), the reset info carries the reason and the first
+    step terminates with it.
 
     ## Episode End
 
