@@ -36,7 +36,7 @@ def glottal_flow(S: np.ndarray, p_lungs: float, rho: float = 1.2) -> np.ndarray:
 
 def source(S: np.ndarray, dt: float, p_lungs: float, rho: float = 1.2) -> np.ndarray:
     """dUg/dt [m³/s²] of one stretch sampled every ``dt`` seconds."""
-    ug = glottal_flow(S, p_lungs, rho)
+    ug = np.nan_to_num(glottal_flow(S, p_lungs, rho))  # a failed step may end in non-finite values
     if len(ug) < 2:
         return np.zeros(len(ug))
     return np.gradient(ug, dt)

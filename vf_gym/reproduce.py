@@ -264,7 +264,9 @@ def fig11_summary(curves: list[dict]) -> list[dict]:
                "p_instability_pa": irr["p_lungs_pa"] if irr else None,
                "regime_at_instability": irr["regime"] if irr else None,
                "sigma_max_regular_pa": max(sig) if sig else None,
-               "sigma_max_all_pa": max((r["sigma_max_pa"] or 0) for r in up)}
+               "sigma_max_all_pa": max((r["sigma_max_pa"] or 0) for r in up),
+               "failed_at_pa": next((r["p_lungs_pa"] for r in up if r["regime"] == "failed"), None),
+               "v1_peak_before_failure": max((r["v1_peak"] for r in up if r["regime"] != "failed"), default=None)}
         # plateau: growth of σ over the last quarter of the regular band, relative to its maximum
         if len(band) >= 4:
             k = max(2, len(band) // 4)
@@ -738,6 +740,11 @@ def report_markdown(res: dict, command: str) -> str:
       "instability pressure; 0 < σ_max < 3 kPa; a plateau for the smaller gap. Up ramps in P_lungs, 100 → "
       "2500 Pa; open markers in the figure are steps that are not period 1 (their σ_max is the largest "
       "over an irregular window).\n")
+    for r in res["fig11_summary"]:
+        if r.get("failed_at_pa") is not None:
+            a(f"At g = {r['gap_mm']:g} mm the ramp stopped at {r['failed_at_pa']:.0f} Pa: the rod slope |V1| "
+              f"passed the runaway guard ({res['fig11'][0]['settings']['v1_max']:g}; the largest |V1| of the "
+              f"steps before was {r['v1_peak_before_failure']:.2f}), far outside w ≪ H0; the curve ends there.\n")
     a("## How to run\n")
     a("```\nvf-gym reproduce --out docs/reproduction/            # this report (full)\n"
       "vf-gym reproduce --out /tmp/quick --quick           # coarse grids, same checks\n"
