@@ -161,3 +161,22 @@ def test_cli_reproduce_quick_strict(tmp_path, capsys):
     out = capsys.readouterr().out
     assert "matches  Fig. 10: onset Q" in out
     assert (tmp_path / "report.md").exists()
+
+
+def test_fig7_fig8_from_a_trace(tmp_path):
+    from vf_gym.analysis import spectrum
+    from vf_gym.figures import fig7_from_trace, fig8_from_trace
+    from vf_gym.reproduce import frames, harmonics
+
+    tr, s = fig6_case(duration=0.5)
+    fig7_from_trace(tr, tmp_path / "f7.png")
+    fig8_from_trace(tr, tmp_path / "f8.png", gif=tmp_path / "f8.gif")
+    assert all((tmp_path / n).stat().st_size > 0 for n in ("f7.png", "f8.png", "f8.gif"))
+    # paper, Fig. 7: "contains many harmonics" — the first 10 harmonics stand out of the spectrum
+    f, lev = spectrum(tr)
+    h = harmonics(f, lev, s.f0, 10)
+    assert len(h) == 10 and all(abs(x["freq_hz"] - x["k"] * s.f0) < s.f0 / 4 for x in h)
+    # Fig. 8: one cycle, the folds closed in some frames and open in others (impacts, Fig. 6c-d)
+    fr, geo = frames(tr, 8)
+    assert any(x["contact"] for x in fr) and not all(x["contact"] for x in fr)
+    assert geo["H0_mm"] == pytest.approx(5.399 + 0.2, abs=0.01)

@@ -267,3 +267,57 @@ def fig10(ramp: dict, path: str | Path | None = None, *, title: str | None = Non
     fig.suptitle(f"f1 = {fd['f1_hz']:g} Hz, f2 = {fd['f2_hz']:g} Hz, g = {fd['gap_mm']:g} mm, "
                  f"hold {ramp['settings']['hold_s']:g} s per step", fontsize=9)
     return _save(fig, plt, path)
+
+
+def fig8_gif(frames: list[dict], geometry: dict, path: str | Path, *, fps: int = 12):
+    """Fig. 8 as an animation (GIF via Pillow, which matplotlib already needs)."""
+    plt = _plt()
+    from matplotlib.animation import FuncAnimation, PillowWriter
+
+    _style(plt)
+    H0 = geometry["H0_mm"]
+    rest = np.asarray(geometry["rest_y_mm"])
+    x = np.asarray(frames[0]["x_mm"])
+    fig, ax = plt.subplots(figsize=(5.0, 3.2), constrained_layout=True)
+    ax.plot(x, H0 - rest, color="0.3", lw=0.6, ls="--")
+    ax.plot(x, -(H0 - rest), color="0.3", lw=0.6, ls="--")
+    ax.axhline(0, color="0.5", lw=0.4)
+    ax.set_xlim(x[0], x[-1])
+    ax.set_ylim(-1.6, 1.6)
+    ax.set_xlabel("x (mm)")
+    ax.set_ylabel("y (mm)")
+    fills = []
+
+    def draw(k):
+        for f in fills:
+            f.remove()
+        fills.clear()
+        fr = frames[k]
+        half = np.maximum(H0 - np.asarray(fr["y_mm"]), 0.0)
+        fills.append(ax.fill_between(x, half, H0 + 0.6, color="tab:pink", alpha=0.8, lw=0))
+        fills.append(ax.fill_between(x, -half, -H0 - 0.6, color="tab:pink", alpha=0.8, lw=0))
+        ax.set_title(f"Fig. 8: t = {fr['t_ms']:.2f} ms ({fr['phase']:.2f} T)" + (", contact" if fr["contact"] else ""),
+                     fontsize=9)
+        return fills
+
+    anim = FuncAnimation(fig, draw, frames=len(frames), blit=False)
+    anim.save(str(path), writer=PillowWriter(fps=fps))
+    plt.close(fig)
+
+
+def fig7_from_trace(trace, path: str | Path | None = None, *, t_min: float | None = None):
+    """Fig. 7 straight from a :class:`vf_gym.simulate.Trace` (e.g. for ``vf-gym simulate``)."""
+    from .analysis import spectrum, summarize
+
+    f, lev = spectrum(trace, t_min)
+    return fig7(f, lev, summarize(trace, t_min, lyapunov=False).f0, path)
+
+
+def fig8_from_trace(trace, path: str | Path | None = None, *, n: int = 8, gif: str | Path | None = None):
+    """Fig. 8 (frames of the last full cycle) from a Trace; ``gif`` also writes an animation."""
+    from .reproduce import frames as cycle_frames
+
+    fr, geo = cycle_frames(trace, n)
+    if gif is not None:
+        fig8_gif(cycle_frames(trace, 24)[0], geo, gif)
+    return fig8(fr, geo, path)

@@ -485,6 +485,8 @@ def write_files(res: dict, out: Path) -> dict[str, str]:
     csv_rows("fig7.csv", [{"freq_hz": float(a), "level_db": float(b)} for a, b in zip(f[keep], lev[keep])])
     figures.fig8(res["fig8"]["frames"], res["fig8"]["geometry"], out / "fig8.png")
     files["fig8.png"] = "fig8.png"
+    figures.fig8_gif(frames(tr, 24)[0], res["fig8"]["geometry"], out / "fig8.gif")
+    files["fig8.gif"] = "fig8.gif"
     figures.fig9(res["fig9"], out / "fig9.png")
     files["fig9.png"] = "fig9.png"
     csv_rows("fig9.csv", [dict(r, f1_hz=c["fold"]["f1_hz"], f2_hz=c["fold"]["f2_hz"], gap_mm=c["fold"]["gap_mm"])
@@ -610,6 +612,7 @@ def report_markdown(res: dict, command: str) -> str:
     a(f"**Fig. 8** (one cycle in {len(fr)} frames; the folds close in {nc} of them; the paper's figure is an "
       "animation without numbers).\n")
     a("![Fig. 8](fig8.png)\n")
+    a("The same cycle as an animation: [fig8.gif](fig8.gif).\n")
     # Fig 9
     a("## Fig. 9: F0 against U0\n")
     a("![Fig. 9](fig9.png)\n")
