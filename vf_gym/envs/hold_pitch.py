@@ -109,7 +109,7 @@ class HoldPitchEnv(gym.Env):
     * action = −``w_action`` (0.1) × mean of the squared change of the
       normalised action since the previous step;
     * air = −``w_air`` (0.5) × Q [l/s], the mean airflow Q = 2 H0 h U0 (Eq. 31)
-      at the current pressure and gap (about 0.1–0.9 l/s over the action box):
+      at the current pressure and gap (about 0.1–1.0 l/s over the phonating part of the action box):
       breath is limited and wide gaps make a breathy voice;
     * loudness (only with ``loudness_target`` [m², a target area amplitude]) =
       −``w_loudness`` (0.5) × min(|log2(area amplitude / target)|, 2);
