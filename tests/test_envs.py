@@ -352,3 +352,21 @@ def test_failed_preroll_ends_first_step():
     assert np.all(np.isfinite(obs)) and info["termination_reason"] == "v1_bound"
     obs, r, te, tr, info = env.step(np.zeros(2, dtype=np.float32))
     assert te and info["termination_reason"] == "v1_bound" and np.isfinite(r)
+
+
+def test_async_vector_env_in_subprocesses():
+    """The env runs in worker processes ("module:id" imports vf_gym there) with the same numbers."""
+    env_id = "vf_gym:vf_gym/HoldPitch-v0"
+    venv = gym.vector.AsyncVectorEnv([lambda: gym.make(env_id)] * 2)
+    try:
+        obs, _ = venv.reset(seed=5)
+        a = np.array([[-0.5, 0.0], [-0.2, -0.5]], dtype=np.float32)
+        obs, r, *_ = venv.step(a)
+    finally:
+        venv.close()
+    for i in range(2):
+        env = gym.make("vf_gym/HoldPitch-v0")
+        env.reset(seed=5 + i)
+        o, ri, *_ = env.step(a[i])
+        np.testing.assert_array_equal(obs[i], o)
+        assert r[i] == ri
