@@ -24,7 +24,8 @@ from pathlib import Path
 import numpy as np
 
 from . import __version__
-from .analysis import cycles, spectrum, summarize
+from .aero import p_lungs_from_u0, u0_from_q
+from .analysis import LYAPUNOV_CHAOS, PERIOD_TOL, REST_AMPLITUDE, cycles, spectrum, summarize
 from .params import FoldParams
 from .simulate import DEFAULT_TAU, simulate
 from .stability import critical_velocity
@@ -119,6 +120,24 @@ def harmonics(freq: np.ndarray, level: np.ndarray, f0: float, n: int = 10) -> li
         j = np.flatnonzero(band)[np.argmax(level[band])]
         out.append({"k": k, "freq_hz": float(freq[j]), "level_db": float(level[j])})
     return out
+
+
+def grazing_evidence(u0: float = 2.1, duration: float = 4.0, window: float = 0.5) -> dict:
+    """A near-onset step of Fig. 9 that the period test calls subharmonic, run long from rest."""
+    from .sweeps import RAMP_V1_MAX
+
+    fold = FoldParams().with_(f1=150.0, f2=155.0, g=0.3e-3)
+    tr = simulate(fold, u0=u0, duration=duration, v1_max=RAMP_V1_MAX)
+    t0 = duration - window
+    s = summarize(tr, t0, lyapunov=False)
+    c = cycles(tr, t0)
+
+    def spread(x):
+        return float((np.max(x) - np.min(x)) / np.mean(x)) if len(x) else float("nan")
+
+    return {"u0_ms": u0, "duration_s": duration, "window_s": window, "regime": s.regime, "period": s.period,
+            "sigma_max_pa": s.sigma_max, "period_spread_rel": spread(c.period),
+            "s_max_spread_rel": spread(c.s_max), "fh_max_spread_rel": spread(c.fh_max)}
 
 
 def onset_evidence(seed: float = 1e-5, tau: float = DEFAULT_TAU) -> dict:
@@ -427,13 +446,20 @@ def compute(quick: bool = False, *, executor: str = "process", workers: int | No
     res["fig9"] = ramps["fig9"]
     res["fig11"] = ramps["fig11"]
     res["fig10_onset"] = onset_evidence()
+    res["fig9_grazing"] = grazing_evidence()
     res["fig9_summary"] = fig9_summary(res["fig9"])
     res["fig11_summary"] = fig11_summary(res["fig11"])
     res["checks"] = checks(res)
     timings["total_s"] = time.time() - t_start
     res["timings"] = timings
+    from .contact import hertz_stiffness
+
+    f03 = FoldParams().with_(f1=100.0, f2=105.0, g=0.3e-3)
     res["meta"] = {"vf_gym": __version__, "python": platform.python_version(),
-                   "executor": executor, "workers": workers, "tau_s": DEFAULT_TAU}
+                   "executor": executor, "workers": workers, "tau_s": DEFAULT_TAU,
+                   "k_h": float(hertz_stiffness(FoldParams())), "H0_03_mm": f03.H0 * 1e3,
+                   "L_mm": f03.geometry.L * 1e3,
+                   "p_lungs_at_046_pa": float(p_lungs_from_u0(f03, u0_from_q(f03, 0.46e-3)))}
     return res
 
 
@@ -553,10 +579,13 @@ def report_markdown(res: dict, command: str) -> str:
           f"{d:+.1%} | {r['kind']} | {r['flutter_freq_hz']:.1f} | {r['q_crit_lps']:.3f} | "
           f"{r['p_th_males_pa']:.0f} / {r['p_th_females_pa']:.0f} | {r['paper_p_th_pa'][0]:.0f} / "
           f"{r['paper_p_th_pa'][1]:.0f} |")
-    a("\nThe model's thresholds are 2–10 % above the paper's, with the same ordering and spacing. "
+    rels = [(r["p_crit_pa"] - r["paper_p_crit_pa"]) / r["paper_p_crit_pa"] for r in res["table1"]]
+    offs = [(r["f1_hz"] - r["flutter_freq_hz"]) / r["f1_hz"] for r in res["table1"]]
+    a(f"\nThe model's thresholds are {min(rels):+.1%} to {max(rels):+.1%} off the paper's, in the same order. "
       "The paper does not say which of the two real solutions of Eq. 28 it used (ERRATA item 2); "
-      "vf-gym uses the smaller c1, and k_H from Eq. 15 (≈ 710, paper ≈ 730 N m^-3/2), which does not "
-      "enter the linear threshold. The flutter frequencies lie 10–12 % below f1.\n")
+      f"vf-gym uses the smaller c1 (default), and k_H from Eq. 15 ({res['meta']['k_h']:.1f} N m^-3/2, paper "
+      "≈ 730), which does not enter the linear threshold. The flutter frequencies lie "
+      f"{min(offs):.1%}–{max(offs):.1%} below f1 (the paper: F0 \"close to\" f1 and f2).\n")
     # Fig 4/5
     a("## Figs. 4 and 5: stability maps\n")
     a("![Fig. 4](fig4.png)\n")
@@ -582,7 +611,8 @@ def report_markdown(res: dict, command: str) -> str:
         a(f"| {c['f1_hz']:g}/{c['f2_hz']:g} | {pts[0]['p_crit_pa']:.0f} → {pts[-1]['p_crit_pa']:.0f} | "
           f"{pts[0]['q_crit_lps']:.3f} → {pts[-1]['q_crit_lps']:.3f} |")
     c100 = res["fig5"][0]["points"][-1]
-    a("\nPaper: 0.15–0.9 kPa and 0.1–0.9 l/s. The lower ends agree (they are the Table 1 values). "
+    a("\nPaper: 0.15–0.9 kPa and 0.1–0.9 l/s. The lower ends are the g = 0.2 mm, 100/105 Hz values "
+      "(Table 1, first row). "
       f"For 100/105 Hz the model stays inside the paper's ranges up to g = 1 mm ({c100['p_crit_pa']:.0f} Pa, "
       f"{c100['q_crit_lps']:.3f} l/s); the excess at the upper end comes from the 150/155 and 200/205 Hz "
       "tunings at the widest gaps, whose thresholds rise faster with g than the paper's ranges allow. "
@@ -635,12 +665,18 @@ def report_markdown(res: dict, command: str) -> str:
         a("Steps classified subharmonic inside the regular range (× in the figure, plotted at the marker "
           "F0): " + "; ".join(f"{r['f1_hz']:g}/{r['f2_hz']:g} Hz, g = {r['gap_mm']:g} mm: U0 = "
                               + ", ".join(f"{u:.1f}" for u in us) + " m/s" for r, us in subs)
-          + ". They lie near the onset, where the impacts graze (σ_max of a few hundred Pa). In the one "
-          "examined (150/155 Hz, g = 0.3 mm, U0 = 2.1 m/s, 4 s from rest) the period is constant to six "
-          "digits and only the peak Hertz force alternates by ≈ 0.5 % from cycle to cycle, which exceeds "
-          "the period test's 0.2 % tolerance: a weak period-2 modulation of the impacts, or a very slow "
-          "transient, rather than a true subharmonic of the motion. The paper reports subharmonic regimes "
-          "in Fig. 9's context only for f2 far from f1 (f1 = 100, f2 = 150 Hz).\n")
+          + ". They lie near the onset, where the impacts graze.")
+        ge = res["fig9_grazing"]
+        a(f" One examined by a long run (150/155 Hz, g = 0.3 mm, U0 = {ge['u0_ms']:g} m/s, {ge['duration_s']:g} s "
+          f"from rest, the last {ge['window_s']:g} s): {ge['regime']} (period {ge['period']}, σ_max "
+          f"{ge['sigma_max_pa']:.0f} Pa); from cycle to cycle the period varies by {ge['period_spread_rel']:.1e}, "
+          f"the peak area by {ge['s_max_spread_rel']:.1e} and the peak Hertz force by "
+          f"{ge['fh_max_spread_rel']:.1e} (relative spreads; the period test allows {PERIOD_TOL:g}). "
+          + ("So the motion's period is constant and only the grazing impacts alternate: a weak modulation "
+             "of the impacts, or a very slow transient, rather than a subharmonic of the motion."
+             if ge["period_spread_rel"] < 1e-4 < ge["fh_max_spread_rel"] else "")
+          + " The paper reports subharmonic regimes in Fig. 9's context only for f2 far from f1 "
+          "(f1 = 100, f2 = 150 Hz).\n")
     # Fig 10
     f = res["fig10"]["features"]
     st = res["fig10"]["settings"]
@@ -650,7 +686,7 @@ def report_markdown(res: dict, command: str) -> str:
       f"{st['transient_s']} s of each hold dropped; each step continues from the previous state (seed "
       f"{st['seed_m'] * 1e6:g} µm added to V2 after a step at rest); an aperiodic window is held again, "
       f"up to {st['settle_max_s']} s more, before it is classified (settling); aperiodic steps are classified "
-      f"by the largest Lyapunov exponent over {st['lyapunov_s']} s (chaotic if > 5 1/s). τ = "
+      f"by the largest Lyapunov exponent over {st['lyapunov_s']} s (chaotic if > {LYAPUNOV_CHAOS:g} 1/s). τ = "
       f"{st['tau_s'] * 1e6:g} µs.\n")
     a("| feature | paper | vf-gym |")
     a("|---|---|---|")
@@ -666,7 +702,7 @@ def report_markdown(res: dict, command: str) -> str:
     a(f"| first non-regular step going up (l/s) | 0.43–0.46 subharmonic/quasi-periodic | "
       f"{f['first_irregular_up_q_lps']} ({f['first_irregular_up_regime']}) |")
     a(f"| chaos going up from (l/s) | 0.46 | {f['chaos_up_q_lps']} (λ = {_fmt(f['chaos_up_lyapunov_per_s'])} 1/s) |")
-    a(f"| P_lungs at the chaos boundary (Pa) | 1300 (Eq. 30 gives 1520 at 0.46 l/s) | "
+    a(f"| P_lungs at the chaos boundary (Pa) | 1300 (Eq. 30 gives {res['meta']['p_lungs_at_046_pa']:.0f} at 0.46 l/s) | "
       f"{_fmt(f['chaos_up_p_lungs_pa'], 4)} |")
     a(f"| subharmonic / quasi-periodic steps going up (l/s) | 0.43–0.46 | "
       f"{', '.join(map(str, f['subharmonic_up_q_lps'])) or 'none'} / {', '.join(map(str, f['quasiperiodic_up_q_lps'])) or 'none'} |")
@@ -682,14 +718,26 @@ def report_markdown(res: dict, command: str) -> str:
       "same state the down ramp finds at 0.18 l/s: the up/down difference there is growth time, not "
       "bistability. Dropped from the 0.19 l/s limit cycle, the oscillation dies at 0.175 l/s "
       f"({oe['q175_v2_ptp_first_um']:.0f} → {oe['q175_v2_ptp_last_um']:.2g} µm peak-to-peak V2 in 3 s) and at "
-      f"0.17 l/s ({oe['q170_v2_ptp_first_um']:.0f} → {oe['q170_v2_ptp_last_um']:.2g} µm). So the model has "
-      "no onset hysteresis wider than ≈ 0.005 l/s, where the paper saw a small one.\n")
-    a("\nBelow the onset: at 0.17 l/s (below Q_crit = 0.178 l/s) the 10 µm seed is still ringing, weakly "
-      "damped, and the core's rest test (peak-to-peak V2 < 1 µm) calls it regular without impacts (OQ = 1); "
-      "just above Q_crit the oscillation grows from below 1 µm too slowly to leave 'rest' within the hold, "
-      "so the first step with impacts is the next one. With a fixed 0.5 s hold (no settling, sensitivity "
-      "table) the 0.19 l/s step is still in its transient and the onset moves to 0.20 l/s with OQ 0.87: "
-      "the onset OQ ≥ 0.9 depends on letting that transient die.\n")
+      f"0.17 l/s ({oe['q170_v2_ptp_first_um']:.0f} → {oe['q170_v2_ptp_last_um']:.2g} µm). "
+      + ("So the model has no onset hysteresis wider than ≈ 0.005 l/s, where the paper saw a small one.\n"
+         if oe["q175_v2_ptp_last_um"] < 1.0 and oe["q170_v2_ptp_last_um"] < 1.0 else
+         "An oscillation survives below the up-ramp onset: a small onset hysteresis, as in the paper.\n"))
+    below = [r for r in res["fig10"]["steps"] if r["direction"] == "up"
+             and r["q_lps"] < (f["onset_q_lps"] or 0) - 1e-9 and r["regime"] != "rest"]
+    qc = res["fig10_qcrit_lps"]
+    txt = (f"\nBelow the onset (linear Q_crit = {qc:.3f} l/s), the up steps that are not at rest: "
+           + (", ".join(f"{r['q_lps']:.2f} l/s {r['regime']} (OQ {_fmt(r['oq'])}, σ_max {_fmt(r['sigma_max_pa'], 3)} Pa, "
+                        f"{'below' if r['q_lps'] < qc else 'above'} Q_crit)" for r in below) or "none")
+           + f". Below Q_crit such a step is the {st['seed_m'] * 1e6:g} µm seed still ringing, weakly damped "
+           f"(the core's rest test is peak-to-peak V2 < {REST_AMPLITUDE * 1e6:g} µm); just above Q_crit the "
+           "oscillation grows too slowly to leave 'rest' within one hold.")
+    fixed = next((sr for sr in res["fig10_sensitivity"] if sr["settings"]["settle_max_s"] == 0), None)
+    if fixed:
+        g = fixed["features"]
+        txt += (f" With a fixed {fixed['settings']['hold_s']:g} s hold (no settling) the onset is at "
+                f"{g['onset_q_lps']} l/s with OQ {_fmt(g['onset_oq'])} (settled: {f['onset_q_lps']} l/s, OQ "
+                f"{_fmt(f['onset_oq'])}): the first impacting step is then still in its transient.")
+    a(txt + "\n")
     a(_fig10_prose(res))
     ff = res["fig10_fine"]
     fst = [r for r in ff["steps"] if r["q_lps"] > 0.4195]
@@ -781,14 +829,22 @@ def _fig10_prose(res: dict) -> str:
         f"{f['regular_until_q_lps']} l/s is followed directly by {f['first_irregular_up_regime']} motion at "
         f"{f['first_irregular_up_q_lps']} l/s")
     (rep if v("Fig. 10: hysteresis") else nrep).append(
-        f"the hysteresis of the chaos boundary: going down, chaos lasts to {f['chaos_down_lowest_q_lps']} l/s, "
-        f"the same level where it began going up ({f['chaos_up_q_lps']} l/s)")
+        f"the hysteresis of the chaos boundary: going down, chaos lasts to {f['chaos_down_lowest_q_lps']} l/s; "
+        f"going up it began at {f['chaos_up_q_lps']} l/s (paper: down to 0.43 l/s after starting at 0.46 l/s)")
+    oe = res.get("fig10_onset")
+    if oe:
+        (rep if v("Fig. 10: hysteresis of Q_crit") else nrep).append(
+            "the small hysteresis of Q_crit: dropped from the limit cycle at 0.19 l/s, the oscillation dies at "
+            f"0.175 l/s (peak-to-peak V2 {oe['q175_v2_ptp_last_um']:.2g} µm after 3 s) and at 0.17 l/s")
     s = "**Reproduced:** " + ("; ".join(rep) if rep else "none") + ".\n\n"
     s += "**Not reproduced:** " + ("; ".join(nrep) if nrep else "none") + ".\n\n"
-    s += ("In the chaotic range the rod slope |V1| reaches about 2.7 (rod-end displacements of several mm "
-          "against H0 ≈ 5.7 mm), so the small-displacement aerodynamics (w ≪ H0, Eq. 10) is far outside its "
-          "range there; the paper's model has the same limitation, and the regimes above ≈ 0.44 l/s are "
-          "properties of the equations rather than of a real glottis. Periodic windows inside the chaotic "
+    v1 = max(r["v1_peak"] for r in res["fig10"]["steps"])
+    m = res["meta"]
+    s += (f"In the chaotic range the rod slope |V1| reaches {v1:.2f} (rod-end displacements up to "
+          f"{v1 * m['L_mm'] / 2:.1f} mm against H0 = {m['H0_03_mm']:.2f} mm), so the small-displacement "
+          "aerodynamics (w ≪ H0, Eq. 10) is far outside its range there; the paper's model has the same "
+          f"limitation, and the regimes above {f['chaos_up_q_lps']} l/s are properties of the equations rather "
+          "than of a real glottis. Periodic windows inside the chaotic "
           "range (e.g. at "
           + (", ".join(f"{r['q_lps']:.2f}" for r in res["fig10"]["steps"] if r["direction"] == "up"
                        and r["q_lps"] > (f["chaos_up_q_lps"] or 9) and r["regime"] in ("regular", "subharmonic"))
