@@ -13,8 +13,9 @@ Protocol
   ``randomize_tuning`` the episode's f1 and f2/f1 are drawn uniformly over
   the env's ``f1_range`` and ``ratio_range`` from ``default_rng(seed)`` and
   passed as options, and the target grid is laid over that fold's band.
-  ``--tuning-scale`` / ``--ratio`` replace the fold by an unseen one
-  (generalisation: f1 × scale, f2/f1 = ratio) with the grid over its band.
+  ``--f1`` / ``--tuning-scale`` / ``--ratio`` replace the fold by an unseen
+  one (generalisation: f1 fixed, then × scale, f2/f1 = ratio) with the grid
+  over its band.
 * Episodes run to the registered horizon (250 steps = 5 s).  A policy (PPO)
   acts deterministically.
 * Metrics pool every control step after the first 0.1 s of each episode
@@ -31,6 +32,16 @@ Protocol
   - ``mean_sigma_max_pa``: mean ``info["sigma_max_pa"]`` over phonating steps;
   - a step after a termination (the model's validity left) counts as silent,
     so failures are paid for over the rest of the horizon.
+
+Target schedule (``--schedule-every K``): the env's ``target_schedule_every``
+draws a new target from the band every K steps (from the episode's seeded
+generator, so it is reproducible).  For each step of the target, the settling
+time is the time from the step until the error enters ±20 cents and stays
+there until the next target step (steps cut short by the episode end are not
+counted); a step that never settles is counted in
+``frac_unsettled``.  The transient non-regular time is the time phonating in a
+non-regular regime over the first 0.5 s after each step, in ms per step.
+These keys are added to the ``--json`` object in that mode.
 
 ``--json`` prints one JSON object with exactly the keys median_abs_cents,
 p90_abs_cents, frac_within_20_cents, frac_nonregular, frac_silent,
@@ -133,11 +144,14 @@ def make_policy(spec: str, env, seed: int = 0):
 
 # ---------------------------------------------------------------- protocol
 def episode_options(cfg, j: int, n_grid: int = N_GRID, tuning_scale: float | None = None,
-                    ratio: float | None = None) -> tuple[int, dict]:
+                    ratio: float | None = None, f1: float | None = None) -> tuple[int, dict]:
     """Seed and reset options of protocol episode j for an env of config ``cfg``."""
     seed = EVAL_SEED0 + j
+    fixed = f1
     f1, f2 = cfg.f1, cfg.f2
-    if cfg.randomize_tuning:
+    if fixed is not None:
+        f1, f2 = fixed, fixed * cfg.f2 / cfg.f1
+    elif cfg.randomize_tuning:
         rng = np.random.default_rng(seed)
         f1 = float(rng.uniform(*cfg.f1_range))
         f2 = f1 * float(rng.uniform(*cfg.ratio_range))
@@ -254,9 +268,43 @@ def step_metrics(logs: list[EpisodeLog], skip_s: float = SKIP_S) -> dict:
     }
 
 
+def settling_metrics(logs: list[EpisodeLog], dt: float, every: int, transient_s: float = 0.5) -> dict:
+    """Settling time after target steps (see the module docstring); a step whose
+    segment the episode end cuts short of ``every`` steps is not counted."""
+    settle, unsettled, nonreg = [], 0, []
+    for lg in logs:
+        tg = np.asarray(lg.target_t)
+        f0 = np.asarray(lg.f0)
+        ph = np.asarray(lg.phon) & (f0 > 0)
+        ok = np.zeros(len(f0), dtype=bool)
+        ok[ph] = np.abs(1200.0 * np.log2(f0[ph] / tg[ph])) <= WITHIN_CENTS
+        bad = ph & ~np.asarray(lg.regular)
+        steps = list(np.flatnonzero(np.diff(tg) != 0) + 1)
+        ends = steps[1:] + [len(tg)]
+        for s, e in zip(steps, ends):
+            if e - s < every:
+                continue
+            seg = ok[s:e]
+            if not seg[-1]:
+                unsettled += 1
+            else:
+                last_bad = np.flatnonzero(~seg)
+                k = 0 if len(last_bad) == 0 else int(last_bad[-1]) + 1
+                settle.append((k + 1) * dt * 1e3)  # the step's own interval included
+            nonreg.append(float(np.sum(bad[s:min(e, s + int(round(transient_s / dt)))])) * dt * 1e3)
+    n = len(settle) + unsettled
+    return {
+        "target_steps": n,
+        "median_settling_ms": float(np.median(settle)) if settle else float("nan"),
+        "p90_settling_ms": float(np.percentile(settle, 90)) if settle else float("nan"),
+        "frac_unsettled": unsettled / n if n else 0.0,
+        "mean_transient_nonregular_ms": float(np.mean(nonreg)) if nonreg else 0.0,
+    }
+
+
 def evaluate(env_id: str, policy_spec: str, episodes: int = 100, env_kwargs: dict | None = None,
              tuning_scale: float | None = None, ratio: float | None = None, seed: int = 0,
-             progress: bool = False) -> tuple[dict, list[EpisodeLog]]:
+             progress: bool = False, f1: float | None = None) -> tuple[dict, list[EpisodeLog]]:
     """Run the protocol; returns (metrics, episode logs)."""
     env = gym.make(env_id, **(env_kwargs or {}))
     policy = make_policy(policy_spec, env, seed=seed) if isinstance(policy_spec, str) else policy_spec
@@ -267,7 +315,7 @@ def evaluate(env_id: str, policy_spec: str, episodes: int = 100, env_kwargs: dic
         from tqdm import tqdm
         it = tqdm(it, desc=f"evaluate {getattr(policy, 'name', policy_spec)}", file=sys.stderr)
     for j in it:
-        s, opts = episode_options(cfg, j, tuning_scale=tuning_scale, ratio=ratio)
+        s, opts = episode_options(cfg, j, tuning_scale=tuning_scale, ratio=ratio, f1=f1)
         logs.append(run_episode(env, policy, s, opts))
     env.close()
     return step_metrics(logs), logs
@@ -297,17 +345,30 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--tuning-scale", type=float, default=None,
                    help="generalisation: scale f1 and f2 of every episode's fold by this factor")
     p.add_argument("--ratio", type=float, default=None, help="generalisation: set f2/f1 of every fold")
+    p.add_argument("--f1", type=float, default=None,
+                   help="fix every episode's f1 (also for randomize_tuning envs; f2/f1 as the env's default "
+                        "unless --ratio); applied before --tuning-scale")
+    p.add_argument("--schedule-every", type=int, default=0,
+                   help="target schedule: a new target every K control steps (settling-time metrics)")
     p.add_argument("--seed", type=int, default=0, help="seed of the random baseline's action draws")
     a = p.parse_args(argv)
+    env_kwargs = {"target_schedule_every": a.schedule_every} if a.schedule_every else None
     import torch
 
     torch.set_num_threads(1)
     t0 = time.perf_counter()
-    metrics, logs = evaluate(a.env, a.policy, a.episodes, tuning_scale=a.tuning_scale, ratio=a.ratio,
-                             seed=a.seed, progress=not a.json)
+    metrics, logs = evaluate(a.env, a.policy, a.episodes, env_kwargs=env_kwargs, tuning_scale=a.tuning_scale,
+                             ratio=a.ratio, seed=a.seed, progress=not a.json, f1=a.f1)
     wall = time.perf_counter() - t0
+    keys = JSON_KEYS
+    if a.schedule_every:
+        metrics.update(settling_metrics(logs, gym.spec(a.env).kwargs.get("control_dt", 0.02),
+                                        a.schedule_every))
+        keys = JSON_KEYS + ("target_steps", "median_settling_ms", "p90_settling_ms", "frac_unsettled",
+                            "mean_transient_nonregular_ms")
     if a.out:
-        rec = {"env": a.env, "policy": a.policy, "tuning_scale": a.tuning_scale, "ratio": a.ratio,
+        rec = {"env": a.env, "policy": a.policy, "f1": a.f1, "tuning_scale": a.tuning_scale, "ratio": a.ratio,
+               "schedule_every": a.schedule_every,
                "metrics": metrics, "per_target": per_target_rows(logs),
                "terminations": sum(lg.termination != "none" for lg in logs),
                "mean_return": float(np.mean([lg.ret for lg in logs])), "wall_s": wall,
@@ -315,10 +376,10 @@ def main(argv: list[str] | None = None) -> int:
         Path(a.out).parent.mkdir(parents=True, exist_ok=True)
         Path(a.out).write_text(json.dumps(rec, indent=2) + "\n")
     if a.json:
-        print(json.dumps({k: metrics[k] for k in JSON_KEYS}))
+        print(json.dumps({k: metrics[k] for k in keys}))
         return 0
     print(f"{a.env}  policy={a.policy}  episodes={a.episodes}  ({wall:.1f} s)")
-    for k in JSON_KEYS:
+    for k in keys:
         print(f"  {k:<22} {metrics[k]:.4g}" if isinstance(metrics[k], float) else f"  {k:<22} {metrics[k]}")
     print(f"  {'terminations':<22} {sum(lg.termination != 'none' for lg in logs)}")
     print(f"  {'target (Hz)':>11} {'F0 (Hz)':>8} {'med c':>7} {'p90 c':>7} {'±20c':>6} {'nonreg':>6} {'silent':>6}")

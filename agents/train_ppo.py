@@ -1,6 +1,6 @@
 """Train Stable-Baselines3 PPO on a HoldPitch env through the native vector env's SB3 adapter.
 
-    python agents/train_ppo.py --env vf_gym/HoldPitch-v0 --seed 0 --total-steps 400000 \
+    python agents/train_ppo.py --env vf_gym/HoldPitch-v0 --seed 0 --total-steps 1000000 \
         --out runs/ppo_HoldPitch-v0 [--save agents/pretrained/ppo_HoldPitch-v0.zip] \
         [--tensorboard runs/tb] [--set learning_rate=1e-4 --set n_envs=8]
 
@@ -47,7 +47,7 @@ class PPOConfig:
 
     env_id: str = "vf_gym/HoldPitch-v0"
     seed: int = 0
-    total_steps: int = 400_000
+    total_steps: int = 1_000_000
     n_envs: int = 16
     n_steps: int = 256  # per env and rollout: 4096 samples per update
     batch_size: int = 512
@@ -61,7 +61,7 @@ class PPOConfig:
     vf_coef: float = 0.5
     max_grad_norm: float = 0.5
     net_arch: list = field(default_factory=lambda: [64, 64])
-    log_std_init: float = -1.0
+    log_std_init: float = -1.5  # std 0.22 of the normalised action at the start
     norm_obs: bool = True
     norm_reward: bool = True
     clip_obs: float = 10.0

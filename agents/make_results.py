@@ -1,0 +1,127 @@
+"""Run every evaluation behind ``agents/README.md`` and print its tables (markdown).
+
+    python agents/make_results.py [--episodes 100] [--out agents/results]
+
+For each env with a shipped policy (``agents/pretrained/ppo_<env>.zip``):
+
+1. the protocol of ``agents/evaluate.py`` for random, constant, scripted and
+   the PPO policies;
+2. generalisation: every PPO policy and the scripted controller on folds that
+   no HoldPitch-v0 training episode saw, the paper's fold (f1 = 100 Hz,
+   f2/f1 = 1.05) mistuned by ±3 % and ±10 %, and f1 = 100 Hz with
+   f2/f1 = 1.3 (for RandomFold-v0 the ratio 1.3 is outside its training range
+   1.03–1.08, the mistuned folds are inside its f1 range);
+3. target schedule: a new target every 50 steps (1 s), settling time to
+   ±20 cents and transient non-regular time.
+
+Each evaluation's full record goes to ``<out>/<table>__<env>__<policy>.json``;
+the same numbers come from ``agents/evaluate.py`` with the flags shown.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+if __package__ in (None, ""):
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from agents import evaluate as ev
+
+REPO = Path(__file__).resolve().parents[1]
+PRE = REPO / "agents" / "pretrained"
+ENVS = ("vf_gym/HoldPitch-v0", "vf_gym/HoldPitchRandomFold-v0", "vf_gym/HoldPitchTension-v0")
+FOLDS = (("in-distribution", {}), ("f1 −3 %", {"f1": 100.0, "ratio": 1.05, "tuning_scale": 0.97}),
+         ("f1 +3 %", {"f1": 100.0, "ratio": 1.05, "tuning_scale": 1.03}),
+         ("f1 −10 %", {"f1": 100.0, "ratio": 1.05, "tuning_scale": 0.90}),
+         ("f1 +10 %", {"f1": 100.0, "ratio": 1.05, "tuning_scale": 1.10}),
+         ("f2/f1 = 1.3", {"f1": 100.0, "ratio": 1.3}))
+
+
+def short(env_id: str) -> str:
+    return env_id.split("/")[-1]
+
+
+def run(table: str, env_id: str, policy: str, out: Path, episodes: int, **kw) -> dict:
+    t0 = time.perf_counter()
+    env_kwargs = kw.pop("env_kwargs", None)
+    m, logs = ev.evaluate(env_id, policy, episodes, env_kwargs=env_kwargs, **kw)
+    if env_kwargs and env_kwargs.get("target_schedule_every"):
+        m.update(ev.settling_metrics(logs, 0.02, env_kwargs["target_schedule_every"]))
+    rec = {"env": env_id, "policy": policy, **kw, "env_kwargs": env_kwargs, "metrics": m,
+           "per_target": ev.per_target_rows(logs),
+           "terminations": sum(lg.termination != "none" for lg in logs), "wall_s": time.perf_counter() - t0}
+    name = Path(policy).name.removesuffix(".zip")
+    (out / f"{table}__{short(env_id)}__{name}.json").write_text(json.dumps(rec, indent=2) + "\n")
+    print(f"  [{table}] {short(env_id)} {name} {kw or ''}: median {m['median_abs_cents']:.2f} c "
+          f"({time.perf_counter() - t0:.0f} s)", file=sys.stderr)
+    return m
+
+
+def fmt(x: float, nd: int = 2) -> str:
+    return f"{x:.{nd}f}" if x < 1000 else f"{x:.0f}"
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--episodes", type=int, default=100)
+    p.add_argument("--out", default=str(REPO / "agents" / "results"))
+    p.add_argument("--tables", default="protocol,generalisation,schedule")
+    a = p.parse_args(argv)
+    import torch
+
+    torch.set_num_threads(1)
+    out = Path(a.out)
+    out.mkdir(parents=True, exist_ok=True)
+    tables = a.tables.split(",")
+    envs = [e for e in ENVS if (PRE / f"ppo_{short(e)}.zip").exists()]
+    ppo = {e: str((PRE / f"ppo_{short(e)}.zip").relative_to(REPO)) for e in envs}
+    if "protocol" in tables:
+        print("### Protocol (100 held-out episodes, metrics after the first 0.1 s)\n")
+        print("| env | policy | median \\|err\\| (c) | p90 \\|err\\| (c) | within ±20 c | non-regular | silent "
+              "| mean σ_max (Pa) |")
+        print("|---|---|---|---|---|---|---|---|")
+        for e in envs:
+            for pol in ("random", "constant", "scripted", ppo[e]):
+                m = run("protocol", e, pol, out, a.episodes)
+                name = "PPO (`" + Path(pol).name + "`)" if pol.endswith(".zip") else pol
+                print(f"| {short(e)} | {name} | {fmt(m['median_abs_cents'])} | {fmt(m['p90_abs_cents'], 1)} | "
+                      f"{m['frac_within_20_cents']:.4f} | {m['frac_nonregular']:.4f} | {m['frac_silent']:.4f} | "
+                      f"{m['mean_sigma_max_pa']:.0f} |")
+        print()
+    if "generalisation" in tables:
+        print("### Generalisation: median \\|err\\| in cents (within ±20 c), unseen folds\n")
+        pols = [(e, ppo[e]) for e in envs if e != "vf_gym/HoldPitchTension-v0"]
+        pols.append(("vf_gym/HoldPitch-v0", "scripted"))
+        print("| policy (env) | " + " | ".join(f for f, _ in FOLDS) + " |")
+        print("|---|" + "---|" * len(FOLDS))
+        for e, pol in pols:
+            cells = []
+            for fname, kw in FOLDS:
+                m = run("generalisation_" + fname.replace(" ", "").replace("/", "").replace("%", "pc")
+                        .replace("−", "m").replace("+", "p").replace("=", ""), e, pol, out, a.episodes, **kw)
+                cells.append(f"{fmt(m['median_abs_cents'])} ({m['frac_within_20_cents']:.2f})")
+            name = Path(pol).name if pol.endswith(".zip") else pol
+            print(f"| {name} ({short(e)}) | " + " | ".join(cells) + " |")
+        print()
+    if "schedule" in tables:
+        print("### Target schedule: a new target every 50 steps (1 s)\n")
+        print("| env | policy | target steps | median settling (ms) | p90 settling (ms) | unsettled "
+              "| transient non-regular (ms/step) | median \\|err\\| (c) |")
+        print("|---|---|---|---|---|---|---|---|")
+        for e in envs:
+            for pol in ("scripted", ppo[e]):
+                m = run("schedule", e, pol, out, a.episodes, env_kwargs={"target_schedule_every": 50})
+                name = Path(pol).name if pol.endswith(".zip") else pol
+                print(f"| {short(e)} | {name} | {m['target_steps']} | {m['median_settling_ms']:.0f} | "
+                      f"{m['p90_settling_ms']:.0f} | {m['frac_unsettled']:.3f} | "
+                      f"{m['mean_transient_nonregular_ms']:.1f} | {fmt(m['median_abs_cents'])} |")
+        print()
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
