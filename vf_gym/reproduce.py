@@ -851,8 +851,14 @@ def _fig10_prose(res: dict) -> str:
              or "none")
           + " l/s going up) are not robust: which levels inside the chaotic range land on a periodic "
           "window changes with the smallest change of the path (the step τ, the hold, even a seed "
-          "differing in the last bit), as expected of chaos; the sensitivity table shows it. The "
-          "boundaries of the regular band are robust.")
+          "differing in the last bit), as expected of chaos; the sensitivity table shows it.")
+    sens = res.get("fig10_sensitivity") or []
+    if sens:
+        same = all(x["features"]["regular_until_q_lps"] == f["regular_until_q_lps"]
+                   and x["features"]["chaos_up_q_lps"] == f["chaos_up_q_lps"] for x in sens)
+        s += (" The edges of the regular band (to {} l/s, chaos from {} l/s) are the same in every variant."
+              .format(f["regular_until_q_lps"], f["chaos_up_q_lps"]) if same else
+              " The edges of the regular band move between the variants (sensitivity table).")
     return s
 
 
