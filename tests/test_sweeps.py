@@ -130,3 +130,17 @@ def test_progress_bars_do_not_change_results(capsys):
     assert loud == quiet
     r = ramp(FOLD03, [0.25e-3], down=False, progress=True)
     assert r.rows() == ramp(FOLD03, [0.25e-3], down=False).rows()
+
+
+def test_cli_sweep_on_dask_equals_local(tmp_path):
+    distributed = pytest.importorskip("dask.distributed")
+    from vf_gym.cli import main
+
+    args = ["sweep", "--figure", "grid", "--gap-mm-list", "0.2", "0.3", "--q-lps-start", "0.2", "--q-lps-stop",
+            "0.3", "--q-lps-step", "0.1", "--hold-s", "0.2", "--transient-s", "0.1", "--no-progress"]
+    assert main(args + ["--executor", "process", "--workers", "2", "--json", str(tmp_path / "a.json")]) == 0
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                                  dashboard_address=None) as cluster:
+        assert main(args + ["--executor", "dask", "--scheduler", cluster.scheduler_address,
+                            "--json", str(tmp_path / "b.json")]) == 0
+    assert (tmp_path / "a.json").read_text() == (tmp_path / "b.json").read_text()

@@ -22,7 +22,7 @@ def add_executor_arguments(p: argparse.ArgumentParser) -> None:
                    help="where the independent ramps run: a local process pool (default), a Dask "
                    "cluster (needs --scheduler and the 'dist' extra) or serially")
     g.add_argument("--workers", type=int, default=None,
-                   help="processes of the local pool (default: min(2, CPU count))")
+                   help="processes of the local pool (default: every core, os.cpu_count())")
     g.add_argument("--scheduler", metavar="ADDRESS", default=None,
                    help="dask.distributed scheduler address, e.g. tcp://10.0.0.5:8786")
     g.add_argument("--cache", metavar="DIR", default=None,

@@ -806,7 +806,7 @@ def report_markdown(res: dict, command: str) -> str:
     tm = res["timings"]
     a(f"Timings of this run: linear model {tm['linear_s']:.1f} s, Figs. 6–8 {tm['fig6_8_s']:.1f} s, ramps "
       f"{tm['ramps_s']:.1f} s ({res['meta']['executor']} executor, workers = "
-      f"{res['meta']['workers'] or 'default, min(2, CPU count)'}).\n")
+      f"{res['meta']['workers'] or 'default, every core'}).\n")
     return "\n".join(L)
 
 

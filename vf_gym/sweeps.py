@@ -325,7 +325,7 @@ def run_tasks(fn: Callable[[dict], dict], tasks: Iterable[dict], *, executor: st
 
     ``fn`` must be a top-level function of picklable dicts returning a
     JSON-serialisable value.  ``executor`` is ``"process"`` (local pool of
-    ``workers`` processes, default ``min(2, cpu count)``), ``"dask"``
+    ``workers`` processes, default: every core, ``os.cpu_count()``), ``"dask"``
     (``scheduler`` address, or an existing ``client``; needs the ``dist`` extra)
     or ``"serial"``.  With ``cache_dir``, finished tasks are stored and reused.
     """
@@ -365,7 +365,7 @@ def run_tasks(fn: Callable[[dict], dict], tasks: Iterable[dict], *, executor: st
             import concurrent.futures as cf
             import multiprocessing as mp
 
-            n = workers or min(2, os.cpu_count() or 1)
+            n = workers or (os.cpu_count() or 1)
             if n <= 1 or len(todo) == 1:
                 for i in todo:
                     done(i, fn(tasks[i]))
