@@ -357,7 +357,8 @@ def test_failed_preroll_ends_first_step():
 def test_async_vector_env_in_subprocesses():
     """The env runs in worker processes ("module:id" imports vf_gym there) with the same numbers."""
     env_id = "vf_gym:vf_gym/HoldPitch-v0"
-    venv = gym.vector.AsyncVectorEnv([lambda: gym.make(env_id)] * 2)
+    # forkserver: a fork of a process whose numba already runs GNU OpenMP threads aborts
+    venv = gym.vector.AsyncVectorEnv([lambda: gym.make(env_id)] * 2, context="forkserver")
     try:
         obs, _ = venv.reset(seed=5)
         a = np.array([[-0.5, 0.0], [-0.2, -0.5]], dtype=np.float32)
@@ -370,3 +371,15 @@ def test_async_vector_env_in_subprocesses():
         o, ri, *_ = env.step(a[i])
         np.testing.assert_array_equal(obs[i], o)
         assert r[i] == ri
+
+
+def test_vector_num_threads_same_numbers():
+    acts = np.random.default_rng(4).uniform(-0.6, 0.3, (4, 4, 2)).astype(np.float32)
+    out = []
+    for threads in (None, 1):
+        venv = HoldPitchVectorEnv(num_envs=4, num_threads=threads)
+        obs = [venv.reset(seed=1)[0]] + [venv.step(a)[0] for a in acts]
+        out.append(np.array(obs))
+    np.testing.assert_array_equal(out[0], out[1])
+    with pytest.raises(ValueError, match="num_threads"):
+        HoldPitchVectorEnv(num_envs=2, num_threads=0)

@@ -229,9 +229,11 @@ class Config:
 class FoldBatch:
     """N folds stepped together by the numba core (see the module docstring)."""
 
-    def __init__(self, cfg: Config, n: int):
+    def __init__(self, cfg: Config, n: int, num_threads: int | None = None):
         self.cfg = cfg
         self.n = n
+        #: numba threads for the core (None: numba's current setting; a batch of one uses 1)
+        self.num_threads = num_threads
         self.n_rec = cfg.n_steps // cfg.rec_every + 1
         # events per step: <= 3 per cycle; 4 kHz cycles would be far outside the model
         self.n_ev = int(cfg.control_dt * 4000 * 3) + 64
@@ -364,9 +366,10 @@ class FoldBatch:
         args = (A["Y"], A["FV"], A["PAR"], A["CTRL"], A["SHA"], A["SHB"], A["SCR"], A["TR"], A["EV"],
                 A["TRK"], self.glx, self.glw, self.gs, A["OUT"], A["OBS"], self.wave_idx, self.obs_lo, self.obs_hi,
                 active)
-        if self.n == 1:
+        threads = 1 if self.n == 1 else self.num_threads
+        if threads is not None:
             prev = numba.get_num_threads()
-            numba.set_num_threads(1)
+            numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
             try:
                 ft.step_batch(*args)
             finally:
