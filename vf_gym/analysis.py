@@ -7,7 +7,8 @@ Hertz force F_H and the maximum impact stress σ_max (Eq. 34).
 
 The regime of a stretch is one of
 
-* ``rest``          – the oscillation amplitude is below :data:`REST_AMPLITUDE`;
+* ``rest``          – the oscillation amplitude is below :data:`REST_AMPLITUDE`,
+  or an impact-free oscillation is decaying (:func:`decaying`);
 * ``regular``       – the per-cycle sequence repeats every cycle (period 1);
 * ``subharmonic``   – it repeats every k ≥ 2 cycles (k ≤ :data:`MAX_PERIOD`);
 * ``quasiperiodic`` – it does not repeat, and the largest Lyapunov exponent is
@@ -37,6 +38,9 @@ from .simulate import DEFAULT_TAU, DEFAULT_V1_MAX, Trace, fold_vector
 REST_AMPLITUDE = 1e-6
 #: relative tolerance for two cycles to count as the same
 PERIOD_TOL = 2e-3
+#: an impact-free stretch whose V2 range shrinks by this factor over its
+#: three thirds is a decaying ringing (e.g. a seed below threshold): rest
+DECAY_FACTOR = 0.98
 #: longest period (in cycles) looked for before calling a stretch aperiodic
 MAX_PERIOD = 8
 #: largest Lyapunov exponent above which an aperiodic stretch is chaotic [1/s]
@@ -108,15 +112,19 @@ def cycles(trace: Trace, t_min: float | None = None, t_max: float | None = None)
 def detect_period(cyc: Cycles, tol: float = PERIOD_TOL, max_period: int = MAX_PERIOD) -> int:
     """Smallest k ≤ max_period with cycle n + k equal to cycle n throughout; 0 if none.
 
-    Cycles are compared on (T, max S, max F_H), each relative to its scale.
+    Cycles are compared on their period T and their maximum area S, each
+    relative to its largest value.  The peak Hertz force is left out on
+    purpose: for grazing impacts F_H ∝ δ^{3/2} with δ a tiny difference of
+    large numbers, so it amplifies a 1e-4 wobble of the motion into a 0.5 %
+    alternation and made converged limit cycles look like period 2
+    (150/155 Hz, g = 0.3 mm, U0 = 2.1 m/s: T constant to 5e-10, S to 1e-4,
+    F_H alternating by 4.9e-3).
     """
-    feats = np.column_stack([cyc.period, cyc.s_max, cyc.fh_max])
+    feats = np.column_stack([cyc.period, cyc.s_max])
     n = len(feats)
     if n < 3:
         return 0
     scale = np.maximum(np.abs(feats).max(axis=0), 1e-30)
-    # an F_H column of grazing impacts (tiny forces) must not decide alone
-    scale[2] = max(scale[2], 1e-5)
     for k in range(1, max_period + 1):
         if n < 2 * k + 1:
             break
@@ -124,6 +132,15 @@ def detect_period(cyc: Cycles, tol: float = PERIOD_TOL, max_period: int = MAX_PE
         if np.all(diff < tol):
             return k
     return 0
+
+
+def decaying(v2: np.ndarray, factor: float = DECAY_FACTOR) -> bool:
+    """True when the peak-to-peak of V2 falls monotonically over the thirds of the window
+    and the last third is below ``factor`` times the first: a damped ringing, not an oscillation."""
+    if len(v2) < 6:
+        return False
+    a, b, c = (np.ptp(part) for part in np.array_split(v2, 3))
+    return bool(a > b > c and c < factor * a)
 
 
 def lyapunov_exponent(
@@ -239,7 +256,8 @@ def summarize(trace: Trace, t_min: float | None = None, *, lyapunov: bool = True
     win = t >= t_min
     v2 = trace.V2[win]
     nan = float("nan")
-    if len(v2) == 0 or (v2.max() - v2.min()) < REST_AMPLITUDE or len(cyc) < 3:
+    ringing = len(cyc) >= 3 and not np.any(cyc.fh_max > 0.0) and decaying(v2)
+    if len(v2) == 0 or (v2.max() - v2.min()) < REST_AMPLITUDE or len(cyc) < 3 or ringing:
         return Summary(nan, nan, "rest", 0, float(trace.S[win].max()) if win.any() else nan,
                        0.0, 0.0, len(cyc))
     f0 = len(cyc) / float(cyc.t_end[-1] - cyc.t_start[0])

@@ -81,6 +81,10 @@ def _register_simulate(sub) -> None:
                    help="plot only the first this many ms (default: the whole run)")
     p.add_argument("--wav", metavar="FILE", help="write the glottal-source proxy dUg/dt, "
                    "Ug = S sqrt(2 P_lungs/rho), as 44.1 kHz 16-bit audio (vf_gym.audio)")
+    p.add_argument("--spectrum", metavar="FILE",
+                   help="write Fig. 7: the spectrum of p(t) over the second half, in dB re 20 µPa against Hz")
+    p.add_argument("--frames", metavar="FILE",
+                   help="write Fig. 8: frames of the last full cycle (a .gif extension writes an animation)")
     p.set_defaults(func=cmd_simulate)
 
 
@@ -118,6 +122,17 @@ def cmd_simulate(a: argparse.Namespace) -> int:
         from .audio import trace_to_wav
 
         trace_to_wav(a.wav, tr)
+    if a.spectrum:
+        from .figures import fig7_from_trace
+
+        fig7_from_trace(tr, a.spectrum)
+    if a.frames:
+        from .figures import fig8_from_trace
+
+        if str(a.frames).lower().endswith(".gif"):
+            fig8_from_trace(tr, None, gif=a.frames)
+        else:
+            fig8_from_trace(tr, a.frames)
     if a.json:
         print(json.dumps(out, default=_json_default))
     else:
@@ -130,8 +145,9 @@ def cmd_simulate(a: argparse.Namespace) -> int:
                   f"σ_max = {s.sigma_max:.0f} Pa")
         if tr.failed:
             print(f"warning: the run stopped early (kernel status {tr.status})", file=sys.stderr)
-        if a.plot:
-            print(f"wrote {a.plot}")
+        for path in (a.plot, a.csv, a.wav, a.spectrum, a.frames):
+            if path:
+                print(f"wrote {path}")
     return 0
 
 
