@@ -87,3 +87,18 @@ def test_spectrum_peaks_at_f0(fig6):
     assert f[band][np.argmax(level[band])] == pytest.approx(f0, abs=2.5)
     band2 = (f > 1.5 * f0) & (f < 2.5 * f0)
     assert f[band2][np.argmax(level[band2])] == pytest.approx(2 * f0, abs=2.5)
+
+
+def test_decaying_ringing_below_threshold_is_rest():
+    """From the limit cycle at 0.19 l/s (g = 0.3 mm), Q = 0.17 l/s (< linear Q_crit 0.178 l/s) rings down: rest."""
+    f3 = FoldParams(g=0.3e-3)
+    st = simulate(f3, q=0.19e-3, duration=1.0).state
+    assert summarize(simulate(f3, q=0.17e-3, duration=0.5, state=st)).regime == "rest"
+
+
+def test_grazing_impacts_do_not_make_a_limit_cycle_subharmonic():
+    """150/155 Hz, g = 0.3 mm, U0 = 2.1 m/s: period constant to 1e-9, grazing F_H alternating ≈ 0.5 %: regular."""
+    tr = simulate(FoldParams(g=0.3e-3).with_(f1=150.0, f2=155.0), u0=2.1, duration=2.0)
+    s = summarize(tr)
+    assert s.regime == "regular" and s.period == 1
+    assert 0 < s.fh_max < 1e-3  # the impacts are grazing
