@@ -374,12 +374,13 @@ def test_async_vector_env_in_subprocesses():
 
 
 def test_vector_num_threads_same_numbers():
-    acts = np.random.default_rng(4).uniform(-0.6, 0.3, (4, 4, 2)).astype(np.float32)
+    acts = np.random.default_rng(4).uniform(-0.6, 0.3, (12, 4, 2)).astype(np.float32)
     out = []
-    for threads in (None, 1):
+    for threads in ("auto", None, 1):
         venv = HoldPitchVectorEnv(num_envs=4, num_threads=threads)
         obs = [venv.reset(seed=1)[0]] + [venv.step(a)[0] for a in acts]
         out.append(np.array(obs))
     np.testing.assert_array_equal(out[0], out[1])
+    np.testing.assert_array_equal(out[0], out[2])
     with pytest.raises(ValueError, match="num_threads"):
         HoldPitchVectorEnv(num_envs=2, num_threads=0)

@@ -12,6 +12,7 @@ an elementwise numpy expression, so a row's numbers do not depend on N.
 from __future__ import annotations
 
 import math
+import time
 from collections import deque
 from dataclasses import dataclass, field
 
@@ -226,14 +227,73 @@ class Config:
         return act, obs
 
 
+class ThreadChooser:
+    """Pick 1 or all numba threads for the batched core by measured wall time.
+
+    Rows are independent, so the thread count never changes the numbers, only
+    the speed.  On a machine whose cores are busy with other processes, a
+    parallel region waits for a descheduled worker (measured: ~7.5 ms per
+    step at N = 2..16 with one core taken by another process, against
+    0.1-0.6 ms serial), so the faster setting is kept, by an exponential
+    moving average of the time per call; the other one is probed again after
+    ``interval`` calls (32, doubling up to 1024 while it keeps losing), or at
+    once when the current setting's average exceeds 1.5x the other's last
+    measurement.
+    """
+
+    def __init__(self) -> None:
+        self.ema = {1: None, 0: None}  # 0 = numba's full thread count
+        self.count = {1: 0, 0: 0}
+        self.current = 0
+        self.calls = 0
+        self.interval = 32
+        self.probing = False
+
+    def choose(self) -> int | None:
+        self.calls += 1
+        for key in (1, 0):  # measure both first, twice (the first call of a setting warms it up)
+            if self.count[key] < 2:
+                self.probing = True
+                return self._threads(key)
+        other = 1 - self.current
+        # probe the other setting every `interval` calls, or at once when the
+        # current one has become slower than the other's last measurement
+        if self.calls % self.interval == 0 or self.ema[self.current] > 1.5 * self.ema[other]:
+            self.probing = True
+            return self._threads(other)
+        self.probing = False
+        return self._threads(self.current)
+
+    @staticmethod
+    def _threads(key: int) -> int | None:
+        return 1 if key == 1 else None
+
+    def record(self, threads: int | None, dt: float) -> None:
+        key = 1 if threads == 1 else 0
+        self.count[key] += 1
+        e = self.ema[key]
+        # a probe stands for itself (its last value may be stale); the current setting is smoothed
+        self.ema[key] = dt if (e is None or self.probing) else 0.8 * e + 0.2 * dt
+        other = self.ema[1 - key]
+        if self.probing and other is not None and self.count[1 - key] >= 2:
+            if self.ema[key] < other:
+                if key != self.current:
+                    self.interval = 32
+                self.current = key
+            elif key != self.current:
+                self.interval = min(self.interval * 2, 1024)
+
+
 class FoldBatch:
     """N folds stepped together by the numba core (see the module docstring)."""
 
-    def __init__(self, cfg: Config, n: int, num_threads: int | None = None):
+    def __init__(self, cfg: Config, n: int, num_threads: int | str | None = "auto"):
         self.cfg = cfg
         self.n = n
-        #: numba threads for the core (None: numba's current setting; a batch of one uses 1)
+        #: numba threads for the core: an int, None (numba's current setting) or
+        #: "auto" (:class:`ThreadChooser`); a batch of one always uses 1
         self.num_threads = num_threads
+        self._auto = ThreadChooser()
         self.n_rec = cfg.n_steps // cfg.rec_every + 1
         # events per step: <= 3 per cycle; 4 kHz cycles would be far outside the model
         self.n_ev = int(cfg.control_dt * 4000 * 3) + 64
@@ -366,7 +426,13 @@ class FoldBatch:
         args = (A["Y"], A["FV"], A["PAR"], A["CTRL"], A["SHA"], A["SHB"], A["SCR"], A["TR"], A["EV"],
                 A["TRK"], self.glx, self.glw, self.gs, A["OUT"], A["OBS"], self.wave_idx, self.obs_lo, self.obs_hi,
                 active)
-        threads = 1 if self.n == 1 else self.num_threads
+        if self.n == 1:
+            threads = 1
+        elif self.num_threads == "auto":
+            threads = self._auto.choose()
+        else:
+            threads = self.num_threads
+        t0 = time.perf_counter()
         if threads is not None:
             prev = numba.get_num_threads()
             numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
@@ -376,6 +442,8 @@ class FoldBatch:
                 numba.set_num_threads(prev)
         else:
             ft.step_batch(*args)
+        if self.n > 1 and self.num_threads == "auto" and active.all():  # comparable calls only
+            self._auto.record(threads, time.perf_counter() - t0)
 
     # ------------------------------------------------------------ step
     def set_actions(self, actions: np.ndarray, rows, rngs) -> None:

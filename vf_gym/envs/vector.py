@@ -30,19 +30,23 @@ from .hold_pitch import check_action
 class HoldPitchVectorEnv(VectorEnv):
     """N HoldPitch folds in one batch (arguments as :class:`HoldPitchEnv`, plus
     ``num_envs``, ``max_episode_steps``, the truncation horizon (None = never),
-    and ``num_threads``, the numba threads for the core (None = numba's
-    current setting, i.e. ``NUMBA_NUM_THREADS``).
+    and ``num_threads``, the numba threads for the core: ``"auto"`` (default)
+    keeps whichever of 1 thread and numba's full count (``NUMBA_NUM_THREADS``)
+    is measured faster (:class:`~vf_gym.envs._batch.ThreadChooser`), None uses
+    numba's current setting, an integer that many threads.  The thread count
+    never changes the numbers: rows are independent.
 
-    On a machine whose cores are busy with other work, OpenMP's spinning
-    workers can make a parallel step several times slower than a serial one;
-    use ``num_threads=1`` there, or set ``OMP_WAIT_POLICY=PASSIVE``.
+    On a machine whose cores are busy with other work a parallel step waits
+    for descheduled workers (measured ~7.5 ms per step instead of < 1 ms),
+    which is why ``"auto"`` is the default.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 50,
                 "autoreset_mode": AutoresetMode.NEXT_STEP}
 
     def __init__(self, num_envs: int = 8, render_mode: str | None = None,
-                 max_episode_steps: int | None = None, num_threads: int | None = None, **kwargs: Any):
+                 max_episode_steps: int | None = None, num_threads: int | str | None = "auto",
+                 **kwargs: Any):
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             raise ValueError(f"num_envs = {num_envs!r} is invalid; expected an integer >= 1")
         if max_episode_steps is not None and (
@@ -50,9 +54,9 @@ class HoldPitchVectorEnv(VectorEnv):
             raise ValueError(f"max_episode_steps = {max_episode_steps!r} is invalid; expected None or an integer >= 1")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode = {render_mode!r} is invalid; expected None or 'rgb_array'")
-        if num_threads is not None and (isinstance(num_threads, bool) or not isinstance(
-                num_threads, (int, np.integer)) or num_threads < 1):
-            raise ValueError(f"num_threads = {num_threads!r} is invalid; expected None or an integer >= 1")
+        if num_threads is not None and num_threads != "auto" and (
+                isinstance(num_threads, bool) or not isinstance(num_threads, (int, np.integer)) or num_threads < 1):
+            raise ValueError(f"num_threads = {num_threads!r} is invalid; expected 'auto', None or an integer >= 1")
         try:
             self.cfg = Config(**kwargs)
         except TypeError as e:
