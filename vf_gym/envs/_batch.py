@@ -249,27 +249,27 @@ class ThreadChooser:
         self.interval = 32
         self.probing = False
 
-    def choose(self) -> int | None:
+    def choose(self) -> int:
+        """The setting for the next call: 1 (one thread) or 0 (numba's full count)."""
         self.calls += 1
         for key in (1, 0):  # measure both first, twice (the first call of a setting warms it up)
             if self.count[key] < 2:
                 self.probing = True
-                return self._threads(key)
+                return key
         other = 1 - self.current
         # probe the other setting every `interval` calls, or at once when the
         # current one has become slower than the other's last measurement
         if self.calls % self.interval == 0 or self.ema[self.current] > 1.5 * self.ema[other]:
             self.probing = True
-            return self._threads(other)
+            return other
         self.probing = False
-        return self._threads(self.current)
+        return self.current
 
     @staticmethod
-    def _threads(key: int) -> int | None:
-        return 1 if key == 1 else None
+    def threads(key: int) -> int:
+        return 1 if key == 1 else numba.config.NUMBA_NUM_THREADS
 
-    def record(self, threads: int | None, dt: float) -> None:
-        key = 1 if threads == 1 else 0
+    def record(self, key: int, dt: float) -> None:
         self.count[key] += 1
         e = self.ema[key]
         # a probe stands for itself (its last value may be stale); the current setting is smoothed
@@ -303,6 +303,7 @@ class FoldBatch:
         self.gs = cfg.global_settings()
         self.glx, self.glw = _GL_X, _GL_W
         self.active = np.zeros(n, dtype=np.bool_)
+        self.active_one = np.ones(1, dtype=np.bool_)
         self.folds: list[FoldParams] = [cfg.fold] * n
         self.failed = np.zeros(n, dtype=np.int64)  # fatal status of a failed pre-roll
         self.steps = np.zeros(n, dtype=np.int64)
@@ -429,7 +430,8 @@ class FoldBatch:
         if self.n == 1:
             threads = 1
         elif self.num_threads == "auto":
-            threads = self._auto.choose()
+            key = self._auto.choose()
+            threads = self._auto.threads(key)
         else:
             threads = self.num_threads
         t0 = time.perf_counter()
@@ -443,7 +445,7 @@ class FoldBatch:
         else:
             ft.step_batch(*args)
         if self.n > 1 and self.num_threads == "auto" and active.all():  # comparable calls only
-            self._auto.record(threads, time.perf_counter() - t0)
+            self._auto.record(key, time.perf_counter() - t0)
 
     # ------------------------------------------------------------ step
     def set_actions(self, actions: np.ndarray, rows, rngs) -> None:
@@ -487,6 +489,13 @@ class FoldBatch:
         self._run(active)
         st = self.a["OUT"][:, ft.O_STATUS].astype(np.int64) & kn.FATAL
         return np.where(pre != 0, pre, st)
+
+    def step_one(self) -> int:
+        """:meth:`step` for a batch of one (fewer array operations): the fatal status."""
+        pre = int(self.failed[0])
+        self.failed[0] = 0
+        self._run(self.active_one)
+        return pre if pre else int(self.a["OUT"][0, ft.O_STATUS]) & kn.FATAL
 
     # ------------------------------------------------------------ outputs
     def observations(self, rngs=None, rows=None) -> np.ndarray:

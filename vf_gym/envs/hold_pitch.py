@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import gymnasium as gym
@@ -16,7 +17,7 @@ def check_action(action, n_act: int) -> np.ndarray:
     a = np.asarray(action, dtype=np.float64)
     if a.shape[-1:] != (n_act,):
         raise ValueError(f"action has shape {a.shape}; expected (..., {n_act})")
-    if not np.all(np.isfinite(a)):
+    if not math.isfinite(a.sum()):  # NaN and ±inf propagate into the sum (inf − inf = NaN)
         raise ValueError(f"action = {action!r} is not finite")
     return a
 
@@ -209,8 +210,8 @@ class HoldPitchEnv(gym.Env):
         rngs = [self.np_random]
         b = self._b
         b.set_actions(a, self._rows, rngs)
-        fatal = int(b.step(self._active)[0])
-        obs = b.observations(rngs, [0])[0]
+        fatal = b.step_one()
+        obs = b.observations(rngs, [0])[0] if self.cfg.obs_noise > 0.0 else b.a["OBS"][0].astype(np.float32)
         reward = float(b.a["OUT"][0, ft.O_REWARD])
         if fatal:
             reward -= self.cfg.w_fail
