@@ -203,7 +203,7 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true", help="fewer steps (for a smoke run)")
     args = ap.parse_args()
     n_single = 100 if args.quick else 400
-    n_vec = 10 if args.quick else 40
+    n_vec = 10 if args.quick else 100
     print(f"NUMBA_NUM_THREADS={os.environ['NUMBA_NUM_THREADS']}, cores={os.cpu_count()}")
     s = bench_single(n_single)
     print(f"single env: {s['env_step_us']:.1f} us/step ({s['steps_per_s']:.0f} steps/s, "

@@ -236,7 +236,7 @@ class ThreadChooser:
     step at N = 2..16 with one core taken by another process, against
     0.1-0.6 ms serial), so the faster setting is kept, by an exponential
     moving average of the time per call; the other one is probed again after
-    ``interval`` calls (32, doubling up to 1024 while it keeps losing), or at
+    ``interval`` calls (32, × 4 up to 4096 while it keeps losing), or at
     once when the current setting's average exceeds 1.5x the other's last
     measurement.
     """
@@ -281,7 +281,7 @@ class ThreadChooser:
                     self.interval = 32
                 self.current = key
             elif key != self.current:
-                self.interval = min(self.interval * 2, 1024)
+                self.interval = min(self.interval * 4, 4096)
 
 
 class FoldBatch:
