@@ -384,3 +384,18 @@ def test_vector_num_threads_same_numbers():
     np.testing.assert_array_equal(out[0], out[2])
     with pytest.raises(ValueError, match="num_threads"):
         HoldPitchVectorEnv(num_envs=2, num_threads=0)
+
+
+def test_vector_infos_equal_single_infos():
+    n = 3
+    acts = np.random.default_rng(6).uniform(-0.7, 0.2, (3, n, 2)).astype(np.float32)
+    venv = HoldPitchVectorEnv(num_envs=n)
+    venv.reset(seed=30)
+    vinfos = [venv.step(a)[4] for a in acts]
+    for i in range(n):
+        env = gym.make("vf_gym/HoldPitch-v0")
+        env.reset(seed=30 + i)
+        for k, a in enumerate(acts[:, i]):
+            info = env.step(a)[4]
+            for key, val in info.items():
+                assert vinfos[k][key][i] == val, key
