@@ -547,36 +547,37 @@ class FoldBatch:
 
     def info_arrays(self, fatal: np.ndarray) -> dict:
         """The infos of all rows as Gymnasium vector infos (arrays plus ``_key`` masks)."""
-        O = self.a["OUT"]
+        O = self.a["OUT"].T.copy()  # one copy; the info arrays are its rows
         fatal = np.asarray(fatal, dtype=np.int64)
         reason = np.full(self.n, "none", dtype=object)
-        for bit, name in reversed(list(TERMINATION_REASONS.items())):
-            reason[(fatal & bit) != 0] = name
-        fh = O[:, ft.O_FHMAX]
+        if fatal.any():
+            for bit, name in reversed(list(TERMINATION_REASONS.items())):
+                reason[(fatal & bit) != 0] = name
+        fh = O[ft.O_FHMAX]
         sig = np.where(fh > 0, self.sigma_c * np.cbrt(np.maximum(fh, 0.0)), 0.0)
         d = {
-            "f0_hz": O[:, ft.O_F0].copy(),
+            "f0_hz": O[ft.O_F0],
             "target_hz": self.a["PAR"][:, ft.P_TARGET].copy(),
-            "pitch_error_st": O[:, ft.O_ERR_ST].copy(),
-            "oq": O[:, ft.O_OQ].copy(),
-            "regime": np.array(ft.REGIME_NAMES, dtype=object)[O[:, ft.O_REGIME].astype(np.int64)],
-            "phonating": O[:, ft.O_PHON] > 0.5,
-            "irregularity": np.maximum(O[:, ft.O_IRRT], O[:, ft.O_IRRA]),
-            "p_lungs_pa": O[:, ft.O_PB].copy(),
-            "gap_mm": O[:, ft.O_GB] * 1e3,
-            "tension": O[:, ft.O_SB].copy(),
-            "q_lps": O[:, ft.O_Q] * 1e3,
-            "area_amplitude_mm2": O[:, ft.O_SAMP] * 1e6,
+            "pitch_error_st": O[ft.O_ERR_ST],
+            "oq": O[ft.O_OQ],
+            "regime": np.array(ft.REGIME_NAMES, dtype=object)[O[ft.O_REGIME].astype(np.int64)],
+            "phonating": O[ft.O_PHON] > 0.5,
+            "irregularity": np.maximum(O[ft.O_IRRT], O[ft.O_IRRA]),
+            "p_lungs_pa": O[ft.O_PB],
+            "gap_mm": O[ft.O_GB] * 1e3,
+            "tension": O[ft.O_SB],
+            "q_lps": O[ft.O_Q] * 1e3,
+            "area_amplitude_mm2": O[ft.O_SAMP] * 1e6,
             "sigma_max_pa": sig,
-            "contact_fraction": O[:, ft.O_CONTACT].copy(),
-            "reward_pitch": O[:, ft.O_R_PITCH].copy(),
-            "reward_irregular": O[:, ft.O_R_IRR].copy(),
-            "reward_rest": O[:, ft.O_R_REST].copy(),
-            "reward_action": O[:, ft.O_R_ACT].copy(),
-            "reward_air": O[:, ft.O_R_AIR].copy(),
-            "reward_loudness": O[:, ft.O_R_AMP].copy(),
+            "contact_fraction": O[ft.O_CONTACT],
+            "reward_pitch": O[ft.O_R_PITCH],
+            "reward_irregular": O[ft.O_R_IRR],
+            "reward_rest": O[ft.O_R_REST],
+            "reward_action": O[ft.O_R_ACT],
+            "reward_air": O[ft.O_R_AIR],
+            "reward_loudness": O[ft.O_R_AMP],
             "termination_reason": reason,
-            "kernel_status": O[:, ft.O_STATUS].astype(np.int64),
+            "kernel_status": O[ft.O_STATUS].astype(np.int64),
         }
         mask = np.ones(self.n, dtype=np.bool_)
         for k in list(d):
