@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import os
 
+import numpy as np
+
 os.environ.setdefault("NUMBA_NUM_THREADS", "2")
 
 from measure_target_band import run  # noqa: E402
@@ -43,6 +45,22 @@ def main() -> None:
         print(line)
     for tau, (df, do) in worst.items():
         print(f"tau = {tau * 1e6:.0f} us: max |dF0/F0| = {df:.1e}, max |dOQ| = {do:.1e}")
+    # regime labels over a grid of the action box, 20 vs 50 us
+    agree, total, failed = 0, 0, {20e-6: 0, 50e-6: 0}
+    for g in np.linspace(0.18e-3, 0.6e-3, 8):
+        for p in np.linspace(100.0, 2500.0, 13):
+            lab = {}
+            for tau in (20e-6, 50e-6):
+                tr = run(base.with_(g=g), p, tau=tau)
+                failed[tau] += tr.failed
+                lab[tau] = "failed" if tr.failed else summarize(tr, lyapunov=False).regime
+            total += 1
+            if lab[20e-6] == lab[50e-6]:
+                agree += 1
+            else:
+                print(f"  differs at p={p:.0f} Pa g={g * 1e3:.2f} mm: {lab[20e-6]} (20 us) vs {lab[50e-6]} (50 us)")
+    print(f"regime labels agree at {agree}/{total} grid points; failed runs {failed[20e-6]} (20 us), "
+          f"{failed[50e-6]} (50 us)")
 
 
 if __name__ == "__main__":
