@@ -14,6 +14,10 @@ point.  For each episode (default 20 seeds, 100 steps = 2 s) the mean
 absolute pitch error over the last 50 steps is reported for the controller
 and for the constant action (0, 0) (1250 Pa, 0.39 mm); "hit" means within
 0.25 semitone (25 cents) and regular.
+
+For ``HoldPitchTension-v0`` the feedback acts on tension instead:
+a_s <- clip(a_s - 0.03 e, -1, 1) (while phonating), P = min(700 Pa x s^2,
+2400 Pa) to stay above the onset that rises with tension, gap 0.3 mm.
 """
 
 from __future__ import annotations
@@ -30,6 +34,8 @@ import vf_gym  # noqa: E402,F401
 
 K = 0.1
 GAP_MM = 0.3
+K_TENSION = 0.03
+P_TENSION = 700.0
 HIT_ST = 0.25
 
 
@@ -42,6 +48,14 @@ def run_episode(env, seed: int, policy: str, n_steps: int = 100) -> tuple[float,
     for t in range(n_steps):
         if policy == "constant":
             a = np.zeros(u.cfg.n_act, dtype=np.float32)
+        elif u.cfg.tension:  # integral control of tension, pressure scheduled with tension
+            e = float(obs[1]) * 12.0
+            a_s = float(obs[12])
+            if obs[8] > 0.5:
+                a_s = float(np.clip(a_s - K_TENSION * e, -1.0, 1.0))
+            s = float(np.interp(a_s, [-1.0, 1.0], u.cfg.tension_range))
+            a = np.array([u._b.norm(min(P_TENSION * s * s, 2400.0), u.cfg.p_range), a_g, a_s],
+                         dtype=np.float32)
         else:
             e = float(obs[1]) * 12.0
             a_p = float(np.clip(a_p + 0.05 if obs[8] < 0.5 else a_p - K * e, -1.0, 1.0))

@@ -277,9 +277,10 @@ def test_controller_check():
     sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "benchmarks"))
     from controller_check import check
 
-    res = check("vf_gym/HoldPitch-v0", episodes=6, n_steps=60)
-    assert res["constant"]["hit_fraction"] <= 0.34
-    assert res["feedback"]["hit_fraction"] >= 0.66
+    for env_id in ("vf_gym/HoldPitch-v0", "vf_gym/HoldPitchTension-v0"):
+        res = check(env_id, episodes=6, n_steps=60)
+        assert res["constant"]["hit_fraction"] <= 0.34
+        assert res["feedback"]["hit_fraction"] >= 0.66
 
 
 # ------------------------------------------------------------------ SB3 adapter
