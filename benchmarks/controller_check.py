@@ -39,10 +39,11 @@ P_TENSION = 700.0
 HIT_ST = 0.25
 
 
-def run_episode(env, seed: int, policy: str, n_steps: int = 100) -> tuple[float, bool, float]:
-    obs, info = env.reset(seed=seed)
+def run_episode(env, seed: int, policy: str, n_steps: int = 100, gap_mm: float = GAP_MM,
+                options: dict | None = None, rewards: list | None = None) -> tuple[float, bool, float]:
+    obs, info = env.reset(seed=seed, options=options)
     u = env.unwrapped
-    a_g = float(u._b.norm(GAP_MM * 1e-3, u.cfg.gap_range))
+    a_g = float(u._b.norm(gap_mm * 1e-3, u.cfg.gap_range))
     a_p = float(u._b.norm(u.cfg.init_p_lungs, u.cfg.p_range))
     errs, regular, air = [], [], []
     for t in range(n_steps):
@@ -63,6 +64,8 @@ def run_episode(env, seed: int, policy: str, n_steps: int = 100) -> tuple[float,
             a[0], a[1] = a_p, a_g
         obs, r, term, trunc, info = env.step(a)
         if t >= n_steps // 2:
+            if rewards is not None:
+                rewards.append(r)
             errs.append(abs(info["pitch_error_st"]) if info["phonating"] else 12.0)
             regular.append(info["regime"] == "regular")
             air.append(info["q_lps"])
@@ -83,11 +86,28 @@ def check(env_id: str = "vf_gym/HoldPitch-v0", episodes: int = 20, n_steps: int 
     return res
 
 
+def gap_scan(targets=(97.0, 101.0, 105.0), gaps=(0.18, 0.24, 0.3, 0.4, 0.5, 0.6)) -> None:
+    """The air cost makes the best gap a trade-off: mean reward of the pressure
+    controller at each fixed gap (last 50 of 100 steps)."""
+    env = gym.make("vf_gym/HoldPitch-v0")
+    for tgt in targets:
+        line = f"target {tgt:5.1f} Hz:"
+        for g in gaps:
+            rew: list = []
+            err, hit, q = run_episode(env, 0, "feedback", 100, gap_mm=g, options={"target": tgt}, rewards=rew)
+            line += f"  g={g:.2f}mm r={np.mean(rew):6.3f} (|e| {err:.2f} st, Q {q:.2f} l/s)"
+        print(line)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--episodes", type=int, default=20)
     ap.add_argument("--id", default="vf_gym/HoldPitch-v0")
+    ap.add_argument("--gap-scan", action="store_true", help="mean reward of the controller per fixed gap")
     args = ap.parse_args()
+    if args.gap_scan:
+        gap_scan()
+        return
     res = check(args.id, args.episodes)
     for k, v in res.items():
         print(f"{args.id} {k:9s}: mean |error| {v['mean_abs_err_st']:.3f} st, hits {100 * v['hit_fraction']:.0f} % "
