@@ -102,3 +102,18 @@ def test_v1_bound_stops_with_status():
                           np.zeros((1, 9)), np.zeros((64, 4)), np.zeros(64))
     assert st & kn.ST_V1_BOUND
     assert abs(y[kn.IV1]) <= 0.01 * 1.5  # the last good state is kept
+
+
+def test_events_are_in_time_order():
+    tr = simulate(FoldParams(g=0.3e-3), q=0.48e-3, duration=0.5)  # irregular: many events
+    assert np.all(np.diff(tr.events[:, 0]) >= 0)
+
+
+def test_stiffness_scale_scales_f0():
+    """The tension knob: scaling both natural frequencies by s scales F0 by about s."""
+    from vf_gym import summarize
+
+    f = FoldParams()
+    f0 = summarize(simulate(f, u0=1.6, duration=0.6)).f0
+    f0s = summarize(simulate(f, u0=1.6, duration=0.6, stiffness_scale=1.5)).f0
+    assert f0s / f0 == pytest.approx(1.5, rel=0.1)

@@ -39,9 +39,11 @@ and g_b.  Parameters are evaluated at each sub-step's midpoint.
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 from numba import njit, prange
+from numba.core.errors import NumbaPerformanceWarning
 
 from .contact import contact_forces, contact_point, hertz_force
 
@@ -300,7 +302,16 @@ def _cycle_marker(Z2a, A2a, nV1, nV2, nZ1, nZ2, mode, tau, t, fold, sh, mo, U0, 
     return t + 0.5 * (lo + hi) * tau
 
 
-@njit(cache=True)
+warnings.filterwarnings(
+    "ignore", message=r"\s*The keyword argument 'parallel=True' was specified but no transformation",
+    category=NumbaPerformanceWarning)
+
+
+# parallel=True although the body has no prange: numba's parallel pipeline
+# compiles this loop ≈ 2.3× faster (79 against 183 ns per RK4 step at the
+# paper's τ, bit-identical results; benchmarks/bench_kernel.py).  No parfor
+# is generated, so no thread pool starts and forked workers stay safe.
+@njit(cache=True, parallel=True)
 def advance(y, fold, shape_a, shape_b, p_a, p_b, g_a, g_b, smooth_kind, t_smooth,
             tau, n_steps, rec_every, trace, events, scratch):
     """Advance one fold by ``n_steps`` RK4 sub-steps of length ``tau``.
@@ -381,6 +392,15 @@ def advance(y, fold, shape_a, shape_b, p_a, p_b, g_a, g_b, smooth_kind, t_smooth
                 ev[2] = smax
                 ev[3] = fhmax
                 nev += 1
+                # a switch located later in the same sub-step was written
+                # first: keep the events in time order
+                j = nev - 1
+                while j > 0 and events[j - 1, 0] > events[j, 0]:
+                    for c in range(NEVENT):
+                        tmp = events[j - 1, c]
+                        events[j - 1, c] = events[j, c]
+                        events[j, c] = tmp
+                    j -= 1
             else:
                 status |= ST_EVENTS_FULL
             smax = 0.0

@@ -184,14 +184,17 @@ def simulate(
     state: np.ndarray | None = None,
     record_every: int = 1,
     v1_max: float = DEFAULT_V1_MAX,
+    stiffness_scale: float = 1.0,
     chunk: float = 0.1,
 ) -> Trace:
     """Simulate the nonlinear model (Eq. 27) at a constant drive.
 
     Exactly one drive is given: ``u0`` [m/s], ``p_lungs`` [Pa] or ``q`` [m³/s].
     The run starts from ``state`` (a kernel state, e.g. ``Trace.state`` of a
-    previous run) or else at rest with displacements ``w0`` [m].  The kernel
-    runs in chunks of ``chunk`` seconds so that event buffers never overflow.
+    previous run) or else at rest with displacements ``w0`` [m].
+    ``stiffness_scale`` multiplies both natural frequencies (the tension knob
+    of :func:`vf_gym.structure.structure`).  The kernel runs in chunks of
+    ``chunk`` seconds so that event buffers never overflow.
     """
     if not (np.isfinite(duration) and duration > 0):
         raise ValueError(f"duration = {duration!r} s is outside the valid range (0, inf) s")
@@ -200,7 +203,9 @@ def simulate(
     if int(record_every) < 1:
         raise ValueError(f"record_every = {record_every!r} is outside the valid range [1, inf)")
     u, p, qq = resolve_drive(fold, u0=u0, p_lungs=p_lungs, q=q)
-    fv = fold_vector(fold, v1_max=v1_max)
+    if not (np.isfinite(stiffness_scale) and stiffness_scale > 0):
+        raise ValueError(f"stiffness_scale = {stiffness_scale!r} is outside the valid range (0, inf)")
+    fv = fold_vector(fold, v1_max=v1_max, stiffness_scale=stiffness_scale)
     sh = shape_vector(fold)
     y = initial_state(fold, w0) if state is None else np.array(state, dtype=float)
     n_total = int(round(duration / tau))
