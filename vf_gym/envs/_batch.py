@@ -22,7 +22,7 @@ from gymnasium import spaces
 
 from .. import kernel as kn
 from ..aero import _GL_W, _GL_X, PROBE_OFFSET, shape_vector
-from ..params import FoldParams
+from ..params import FoldParams, check_range
 from ..simulate import fold_vector
 from . import features as ft
 
@@ -61,21 +61,10 @@ def _check(name: str, ok: bool, value, valid: str) -> None:
 
 def _num(name: str, value, lo: float | None = None, hi: float | None = None,
          lo_open: bool = False, integer: bool = False) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} = {value!r} is not a number") from None
-    ok = math.isfinite(v)
-    if ok and lo is not None:
-        ok = v > lo if lo_open else v >= lo
-    if ok and hi is not None:
-        ok = v <= hi
-    if ok and integer:
-        ok = v == int(v)
-    if not ok:
-        left = "(" if lo_open else "["
-        raise ValueError(f"{name} = {value!r} is outside the valid range "
-                         f"{left}{'-inf' if lo is None else lo}, {'inf' if hi is None else hi}]")
+    """:func:`vf_gym.params.check_range` with a closed lower end by default, and whole numbers."""
+    v = check_range(name, value, lo, hi, lo_open=lo_open)
+    if integer and v != int(v):
+        raise ValueError(f"{name} = {value!r} is not a whole number")
     return v
 
 
