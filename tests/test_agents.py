@@ -64,3 +64,12 @@ def test_pretrained_beats_constant(path):
 
 def test_a_pretrained_policy_ships():
     assert (REPO / "agents" / "pretrained" / "ppo_HoldPitch-v0.zip") in PRETRAINED
+
+
+def test_demo_agent_section(tmp_path, capsys):
+    from vf_gym import demo
+
+    assert demo.main(["--agent", "--out", str(tmp_path)]) == 0
+    text = capsys.readouterr().out
+    assert "target (Hz)" in text and "ppo_HoldPitch-v0.zip" in text
+    assert (tmp_path / "demo_agent.png").stat().st_size > 10_000
