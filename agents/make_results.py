@@ -10,7 +10,8 @@ For each env with a shipped policy (``agents/pretrained/ppo_<env>.zip``):
    no HoldPitch-v0 training episode saw, the paper's fold (f1 = 100 Hz,
    f2/f1 = 1.05) mistuned by ±3 % and ±10 %, and f1 = 100 Hz with
    f2/f1 = 1.3 (for RandomFold-v0 the ratio 1.3 is outside its training range
-   1.03–1.08, the mistuned folds are inside its f1 range);
+   1.03–1.08, the mistuned folds are inside its f1 range; for Tension-v0,
+   whose tension scales both frequencies, only the ratio is new);
 3. target schedule: a new target every 50 steps (1 s), settling time to
    ±20 cents and transient non-regular time.
 
@@ -94,8 +95,7 @@ def main(argv: list[str] | None = None) -> int:
         print()
     if "generalisation" in tables:
         print("### Generalisation: median \\|err\\| in cents (within ±20 c), unseen folds\n")
-        pols = [(e, ppo[e]) for e in envs if e != "vf_gym/HoldPitchTension-v0"]
-        pols.append(("vf_gym/HoldPitch-v0", "scripted"))
+        pols = [(e, ppo[e]) for e in envs] + [("vf_gym/HoldPitch-v0", "scripted")]
         print("| policy (env) | " + " | ".join(f for f, _ in FOLDS) + " |")
         print("|---|" + "---|" * len(FOLDS))
         for e, pol in pols:
