@@ -18,9 +18,13 @@
     ``k_silent`` per step; when the observed irregularity (max of
     observations 6 and 7) exceeds ``irr_threshold`` (0.05, the env's regime
     threshold) it backs off by ``k_irregular`` per step;
-  - with the tension variant the third action is an integrator of the same
-    error on the tension (u_s ← u_s − ``k_tension`` · e), since tension is the
-    only action with the variant's full pitch range.
+  - with the tension variant the feedback acts on tension instead, as in
+    ``benchmarks/controller_check.py``: u_s ← u_s − ``k_tension`` · e
+    (``k_tension`` = 0.03, from the observed current tension, observation
+    12, while phonating), the pressure is scheduled with the tension,
+    P = min(``p_tension`` · s², 2400 Pa) with ``p_tension`` = 700 Pa (the
+    onset pressure rises with tension), and the half-gap is 0.3 mm.  Tension
+    is the only action with the variant's full pitch range.
 
   It starts from the observed current pressure (observation 9), i.e. the
   env's initial operating point.  It reads only the observation, so it uses
@@ -81,7 +85,12 @@ class ScriptedPressureController:
     k_silent: float = 0.05
     k_irregular: float = 0.05
     irr_threshold: float = 0.05
-    k_tension: float = 0.1
+    k_tension: float = 0.03
+    p_tension: float = 700.0
+    gap_tension_m: float = 0.3e-3
+    p_range: tuple = (0.0, 2500.0)
+    gap_range: tuple = (0.18e-3, 0.6e-3)
+    tension_range: tuple = (0.8, 2.4)
     name: str = "scripted"
 
     def reset(self, obs) -> None:
@@ -89,20 +98,29 @@ class ScriptedPressureController:
         self.u = float(np.clip(obs[OBS_P], self.u_min, self.u_max))
         self.us = float(obs[OBS_S]) if self.n_act == 3 else 0.0
 
+    @staticmethod
+    def _norm(v: float, rng) -> float:
+        return float(2.0 * (v - rng[0]) / (rng[1] - rng[0]) - 1.0)
+
     def act(self, obs) -> np.ndarray:
         obs = np.asarray(obs, dtype=np.float64)
+        e = 12.0 * obs[OBS_ERR]  # semitones
+        if self.n_act == 3:
+            us = float(obs[OBS_S])
+            if obs[OBS_PHON] > 0.5:
+                us = float(np.clip(us - self.k_tension * e, -1.0, 1.0))
+            s = float(np.interp(us, [-1.0, 1.0], self.tension_range))
+            p = min(self.p_tension * s * s, 2400.0)
+            return np.asarray([self._norm(p, self.p_range), self._norm(self.gap_tension_m, self.gap_range), us],
+                              dtype=np.float32)
         if obs[OBS_PHON] < 0.5:
             self.u += self.k_silent
         elif max(obs[OBS_IRR_T], obs[OBS_IRR_A]) > self.irr_threshold:
             self.u -= self.k_irregular
         else:
-            e = 12.0 * obs[OBS_ERR]  # semitones
-            if self.n_act == 3:
-                self.us = float(np.clip(self.us - self.k_tension * e, -1.0, 1.0))
             self.u -= self.k_i * e
         self.u = float(np.clip(self.u, self.u_min, self.u_max))
-        a = [self.u, self.gap_action] + ([self.us] if self.n_act == 3 else [])
-        return np.asarray(a, dtype=np.float32)
+        return np.asarray([self.u, self.gap_action], dtype=np.float32)
 
 
 def make_baseline(name: str, env, seed: int = 0):
@@ -112,5 +130,7 @@ def make_baseline(name: str, env, seed: int = 0):
     if name == "constant":
         return ConstantPolicy(env.action_space)
     if name == "scripted":
-        return ScriptedPressureController(n_act=int(env.action_space.shape[0]))
+        cfg = env.unwrapped.cfg
+        return ScriptedPressureController(n_act=int(env.action_space.shape[0]), p_range=tuple(cfg.p_range),
+                                          gap_range=tuple(cfg.gap_range), tension_range=tuple(cfg.tension_range))
     raise ValueError(f"baseline = {name!r} is unknown; expected random, constant or scripted")

@@ -126,6 +126,16 @@ def norm_path(policy_path: str | Path) -> Path | None:
 
 def load_obs_norm(policy_path: str | Path) -> ObsNorm | None:
     p = norm_path(policy_path)
+    pp = Path(policy_path)
+    ck = pp.with_name(pp.name.replace("_steps.zip", "").rpartition("_")[0] + "_vecnormalize_"
+                      + pp.name.removesuffix("_steps.zip").rpartition("_")[2] + "_steps.pkl")
+    if p is None and pp.name.endswith("_steps.zip") and ck.exists():
+        # a CheckpointCallback checkpoint: <prefix>_<N>_steps.zip with <prefix>_vecnormalize_<N>_steps.pkl
+        import pickle
+
+        with open(ck, "rb") as f:
+            vn = pickle.load(f)
+        return ObsNorm(vn.obs_rms.mean, vn.obs_rms.var, vn.clip_obs, vn.epsilon)
     if p is None:
         print(f"warning: no observation statistics beside {policy_path}; using raw observations",
               file=sys.stderr)

@@ -95,7 +95,7 @@ def save_obs_norm(vn, path: Path) -> None:
     }, indent=1) + "\n")
 
 
-def make_callbacks(run: Path, cfg: PPOConfig):
+def make_callbacks(run: Path, cfg: PPOConfig, progress_bar: bool = False):
     from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback
 
     from agents.evaluate import SILENT_CENTS, SKIP_S
@@ -154,10 +154,26 @@ def make_callbacks(run: Path, cfg: PPOConfig):
         def _on_training_end(self) -> None:
             self.f.close()
 
+    class ProgressBar(BaseCallback):
+        """A plain tqdm bar over the env steps (SB3's own bar needs rich as well)."""
+
+        def _on_training_start(self) -> None:
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=self.locals["total_timesteps"], unit="step", unit_scale=True,
+                            desc=cfg.env_id.split("/")[-1], file=sys.stderr, smoothing=0.1)
+
+        def _on_step(self) -> bool:
+            self.bar.update(self.training_env.num_envs)
+            return True
+
+        def _on_training_end(self) -> None:
+            self.bar.close()
+
     ck = CheckpointCallback(save_freq=max(cfg.checkpoint_every // cfg.n_envs, 1),
                             save_path=str(run / "checkpoints"), name_prefix="ppo",
                             save_vecnormalize=True)
-    return [ProgressCSV(), ck]
+    return [ProgressCSV(), ck] + ([ProgressBar()] if progress_bar else [])
 
 
 def train(cfg: PPOConfig, out: str | Path, tensorboard: str | None = None, progress_bar: bool = True,
@@ -197,7 +213,7 @@ def train(cfg: PPOConfig, out: str | Path, tensorboard: str | None = None, progr
         policy_kwargs={"net_arch": list(cfg.net_arch), "log_std_init": cfg.log_std_init}, verbose=0,
     )
     t0 = time.perf_counter()
-    model.learn(total_timesteps=cfg.total_steps, callback=make_callbacks(run, cfg), progress_bar=progress_bar)
+    model.learn(total_timesteps=cfg.total_steps, callback=make_callbacks(run, cfg, progress_bar))
     wall = time.perf_counter() - t0
     model.save(run / "model.zip")
     venv.save(str(run / "vecnormalize.pkl"))

@@ -76,7 +76,7 @@ def agent_section(out: Path, policy_spec: str | None = None, env_id: str = "vf_g
         import torch
 
         torch.set_num_threads(1)
-        from agents.baselines import ScriptedPressureController
+        from agents.baselines import make_baseline
         from agents.evaluate import SKIP_S, SB3Policy, run_episode, step_metrics
     except ImportError as e:  # pragma: no cover
         print(f"== 2. Agent: skipped ({e}; install the 'rl' extra and run from the repository)")
@@ -89,7 +89,7 @@ def agent_section(out: Path, policy_spec: str | None = None, env_id: str = "vf_g
         spec = "scripted"
     env = gym.make(env_id)
     cfg = env.unwrapped.cfg
-    policy = ScriptedPressureController(n_act=cfg.n_act) if spec == "scripted" else SB3Policy(spec)
+    policy = make_baseline("scripted", env) if spec == "scripted" else SB3Policy(spec)
     lo, hi = cfg.target_band(cfg.f1)
     targets = [math.exp(math.log(lo) + u * (math.log(hi) - math.log(lo))) for u in TARGET_POSITIONS]
     label = "scripted controller" if spec == "scripted" else Path(spec).name
