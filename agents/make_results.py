@@ -13,7 +13,11 @@ For each env with a shipped policy (``agents/pretrained/ppo_<env>.zip``):
    1.03–1.08, the mistuned folds are inside its f1 range; for Tension-v0,
    whose tension scales both frequencies, only the ratio is new);
 3. target schedule: a new target every 50 steps (1 s), settling time to
-   ±20 cents and transient non-regular time.
+   ±20 cents and transient non-regular time;
+4. ``--tables checkpoints`` (not in the default run): the protocol on the
+   training checkpoints (every 100k steps) of the run folders that made the
+   shipped policies (``RUNS``; made by the commands in agents/README.md,
+   not shipped), a learning curve on the deterministic protocol.
 
 Each evaluation's full record goes to ``<out>/<table>__<env>__<policy>.json``;
 the same numbers come from ``agents/evaluate.py`` with the flags shown.
@@ -42,6 +46,12 @@ FOLDS = (("in-distribution", {}), ("f1 −3 %", {"f1": 100.0, "ratio": 1.05, "tu
          ("f2/f1 = 1.3", {"f1": 100.0, "ratio": 1.3}))
 
 
+#: run folders of the shipped policies (see the commands in agents/README.md)
+RUNS = {"vf_gym/HoldPitch-v0": "runs/ppo_HoldPitch-v0_s0_1M",
+        "vf_gym/HoldPitchRandomFold-v0": "runs/ppo_HoldPitchRandomFold-v0_s0",
+        "vf_gym/HoldPitchTension-v0": "runs/ppo_HoldPitchTension-v0_s0"}
+
+
 def short(env_id: str) -> str:
     return env_id.split("/")[-1]
 
@@ -52,9 +62,10 @@ def run(table: str, env_id: str, policy: str, out: Path, episodes: int, **kw) ->
     m, logs = ev.evaluate(env_id, policy, episodes, env_kwargs=env_kwargs, **kw)
     if env_kwargs and env_kwargs.get("target_schedule_every"):
         m.update(ev.settling_metrics(logs, 0.02, env_kwargs["target_schedule_every"]))
+    m["terminations"] = sum(lg.termination != "none" for lg in logs)
     rec = {"env": env_id, "policy": policy, **kw, "env_kwargs": env_kwargs, "metrics": m,
            "per_target": ev.per_target_rows(logs),
-           "terminations": sum(lg.termination != "none" for lg in logs), "wall_s": time.perf_counter() - t0}
+           "terminations": m["terminations"], "wall_s": time.perf_counter() - t0}
     name = Path(policy).name.removesuffix(".zip")
     (out / f"{table}__{short(env_id)}__{name}.json").write_text(json.dumps(rec, indent=2) + "\n")
     print(f"  [{table}] {short(env_id)} {name} {kw or ''}: median {m['median_abs_cents']:.2f} c "
@@ -82,20 +93,29 @@ def main(argv: list[str] | None = None) -> int:
     ppo = {e: str((PRE / f"ppo_{short(e)}.zip").relative_to(REPO)) for e in envs}
     if "protocol" in tables:
         print("### Protocol (100 held-out episodes, metrics after the first 0.1 s)\n")
+        print("Each row is `python agents/evaluate.py --env vf_gym/<env> --policy <policy> --episodes 100 "
+              "--json`; records in `results/protocol__*.json`.  Fractions are of time.\n")
         print("| env | policy | median \\|err\\| (c) | p90 \\|err\\| (c) | within ±20 c | non-regular | silent "
-              "| mean σ_max (Pa) |")
-        print("|---|---|---|---|---|---|---|---|")
+              "| mean σ_max (Pa) | terminated episodes |")
+        print("|---|---|---|---|---|---|---|---|---|")
         for e in envs:
             for pol in ("random", "constant", "scripted", ppo[e]):
                 m = run("protocol", e, pol, out, a.episodes)
                 name = "PPO (`" + Path(pol).name + "`)" if pol.endswith(".zip") else pol
                 print(f"| {short(e)} | {name} | {fmt(m['median_abs_cents'])} | {fmt(m['p90_abs_cents'], 1)} | "
                       f"{m['frac_within_20_cents']:.4f} | {m['frac_nonregular']:.4f} | {m['frac_silent']:.4f} | "
-                      f"{m['mean_sigma_max_pa']:.0f} |")
+                      f"{m['mean_sigma_max_pa']:.0f} | {m['terminations']} |")
         print()
     if "generalisation" in tables:
-        print("### Generalisation: median \\|err\\| in cents (within ±20 c), unseen folds\n")
+        print("### Generalisation: median \\|err\\| in cents (fraction within ±20 c), unseen folds\n")
+        print("The paper's fold f1 = 100 Hz, f2/f1 = 1.05 mistuned by ±3 % and ±10 % (`--f1 100 --ratio 1.05 "
+              "--tuning-scale 0.97` …), and f1 = 100 Hz with f2/f1 = 1.3 (`--f1 100 --ratio 1.3`); the target "
+              "grid is laid over each fold's own band.  No HoldPitch-v0 or Tension-v0 training episode saw any "
+              "of these folds; RandomFold-v0 trains on f1 in 90–130 Hz and f2/f1 in 1.03–1.08, so for it only "
+              "f2/f1 = 1.3 is outside the training distribution.  Records in `results/generalisation_*.json`.\n")
         pols = [(e, ppo[e]) for e in envs] + [("vf_gym/HoldPitch-v0", "scripted")]
+        if "vf_gym/HoldPitchTension-v0" in envs:
+            pols.append(("vf_gym/HoldPitchTension-v0", "scripted"))
         print("| policy (env) | " + " | ".join(f for f, _ in FOLDS) + " |")
         print("|---|" + "---|" * len(FOLDS))
         for e, pol in pols:
@@ -109,16 +129,44 @@ def main(argv: list[str] | None = None) -> int:
         print()
     if "schedule" in tables:
         print("### Target schedule: a new target every 50 steps (1 s)\n")
+        print("`--schedule-every 50`: the first target from the grid, then a new one drawn from the band every "
+              "second (4 steps per episode).  Settling: from the step until the error enters ±20 cents and "
+              "stays there until the next step (steps that an episode's termination cuts short are not "
+              "counted).  Transient non-regular: time phonating non-regularly in the 0.5 s after a step.  "
+              "Records in `results/schedule__*.json`.\n")
         print("| env | policy | target steps | median settling (ms) | p90 settling (ms) | unsettled "
-              "| transient non-regular (ms/step) | median \\|err\\| (c) |")
-        print("|---|---|---|---|---|---|---|---|")
+              "| transient non-regular (ms/step) | median \\|err\\| (c) | terminated episodes |")
+        print("|---|---|---|---|---|---|---|---|---|")
         for e in envs:
             for pol in ("scripted", ppo[e]):
                 m = run("schedule", e, pol, out, a.episodes, env_kwargs={"target_schedule_every": 50})
                 name = Path(pol).name if pol.endswith(".zip") else pol
                 print(f"| {short(e)} | {name} | {m['target_steps']} | {m['median_settling_ms']:.0f} | "
                       f"{m['p90_settling_ms']:.0f} | {m['frac_unsettled']:.3f} | "
-                      f"{m['mean_transient_nonregular_ms']:.1f} | {fmt(m['median_abs_cents'])} |")
+                      f"{m['mean_transient_nonregular_ms']:.1f} | {fmt(m['median_abs_cents'])} | "
+                      f"{m['terminations']} |")
+        print()
+    if "checkpoints" in tables:
+        print("### Protocol on the training checkpoints (median / p90 \\|err\\| in cents, within ±20 c)\n")
+        rows = {}
+        for e, run_dir in RUNS.items():
+            ck = REPO / run_dir / "checkpoints"
+            if not ck.is_dir():
+                print(f"  (no checkpoints in {run_dir}; skipped)", file=sys.stderr)
+                continue
+            for z in sorted(ck.glob("ppo_*_steps.zip"), key=lambda q: int(q.name.split("_")[1])):
+                n = int(z.name.split("_")[1])
+                if n % 200_000 and n > 1_000_000:
+                    continue
+                m = run("checkpoint", e, str(z.relative_to(REPO)), out, a.episodes)
+                rows.setdefault(n, {})[e] = m
+        es = [e for e in RUNS if any(e in r for r in rows.values())]
+        print("| steps | " + " | ".join(short(e) for e in es) + " |")
+        print("|---|" + "---|" * len(es))
+        for n in sorted(rows):
+            cells = [f"{fmt(rows[n][e]['median_abs_cents'])} / {fmt(rows[n][e]['p90_abs_cents'], 1)} "
+                     f"({rows[n][e]['frac_within_20_cents']:.3f})" if e in rows[n] else "" for e in es]
+            print(f"| {n // 1000}k | " + " | ".join(cells) + " |")
         print()
     return 0
 
