@@ -10,7 +10,8 @@ Two sections (``python -m vf_gym.demo --out out``):
    ``vf_gym/HoldPitch-v0``, one 5 s episode per target.  It prints a table
    per target (target, achieved F0 as the median measured F0 after the first
    0.1 s, median |error| in cents, the fraction within ±20 cents and the
-   regime fractions: regular, irregular, silent) and writes
+   regime fractions: regular, irregular, silent, and the median commanded
+   pressure and half-gap) and writes
    ``out/demo_agent.png``: F0 against the target over time, the glottal-area
    waveform S(t) over the last 50 ms of each episode, and the actions (lung
    pressure and half-gap).  ``--policy scripted`` runs the scripted pressure
@@ -103,7 +104,12 @@ def agent_section(out: Path, policy_spec: str | None = None, env_id: str = "vf_g
         t = np.asarray(log.t)
         f0 = np.asarray(log.f0)[t > SKIP_S + 1e-9]
         f0 = f0[f0 > 0]
+        act = np.asarray(log.actions, dtype=np.float64)[t > SKIP_S + 1e-9]
+        act = act[np.all(np.isfinite(act), axis=1)]
+        p_cmd = float(np.median(np.interp(act[:, 0], [-1, 1], cfg.p_range))) if len(act) else float("nan")
+        g_cmd = float(np.median(np.interp(act[:, 1], [-1, 1], cfg.gap_range))) * 1e3 if len(act) else float("nan")
         rows.append({"target_hz": target, "f0_hz": float(np.median(f0)) if len(f0) else 0.0,
+                     "p_cmd_pa": p_cmd, "gap_cmd_mm": g_cmd,
                      "median_abs_cents": m["median_abs_cents"], "frac_within_20_cents": m["frac_within_20_cents"],
                      "frac_regular": 1.0 - m["frac_nonregular"] - m["frac_silent"],
                      "frac_irregular": m["frac_nonregular"], "frac_silent": m["frac_silent"],
@@ -112,12 +118,14 @@ def agent_section(out: Path, policy_spec: str | None = None, env_id: str = "vf_g
     wall = time.perf_counter() - t0
     env.close()
     hdr = (f"{'target (Hz)':>11}  {'F0 (Hz)':>8}  {'|err| (c)':>9}  {'±20 c':>6}  "
-           f"{'regular':>7}  {'irregular':>9}  {'silent':>6}")
+           f"{'regular':>7}  {'irregular':>9}  {'silent':>6}  {'P (Pa)':>6}  {'gap (mm)':>8}")
     print(hdr)
     for r in rows:
         print(f"{r['target_hz']:11.2f}  {r['f0_hz']:8.2f}  {r['median_abs_cents']:9.2f}  "
               f"{r['frac_within_20_cents']:6.3f}  {r['frac_regular']:7.3f}  {r['frac_irregular']:9.3f}  "
-              f"{r['frac_silent']:6.3f}" + ("" if r["termination"] == "none" else f"  ({r['termination']})"))
+              f"{r['frac_silent']:6.3f}  {r['p_cmd_pa']:6.0f}  {r['gap_cmd_mm']:8.3f}"
+              + ("" if r["termination"] == "none" else f"  ({r['termination']})"))
+    print("(F0: median measured F0; |err|: median |error|; P, gap: median commanded lung pressure and half-gap)")
     print(f"({len(targets)} episodes of {cfg.control_dt * len(runs[0][0].t):.1f} s simulated in {wall:.1f} s)")
     path = out / "demo_agent.png"
     _agent_figure(runs, cfg, label, path)
