@@ -108,7 +108,10 @@ def make_callbacks(run: Path, cfg: PPOConfig, progress_bar: bool = False):
             self.t0 = time.perf_counter()
             self.ret = np.zeros(n)
             self.elapsed = np.zeros(n, dtype=np.int64)
-            self.dt = 0.02
+            try:  # the env's control step (HoldPitchSB3VecEnv exposes its Config as ``cfg``)
+                self.dt = float(self.training_env.get_attr("cfg")[0].control_dt)
+            except Exception:
+                self.dt = 0.02
             self.f = open(run / "progress.csv", "w", newline="")
             self.w = csv.writer(self.f)
             self.w.writerow(["timesteps", "wall_s", "steps_per_s", "episodes", "ep_return_mean",
