@@ -6,9 +6,9 @@
 
 Hyperparameters live in :class:`PPOConfig` (override any field with
 ``--set name=value``, or ``--config file.json``).  The env is
-``vf_gym.envs.sb3.HoldPitchSB3VecEnv`` (``agents/sb3_vec.py`` falls back to
-its own adapter when that module is missing), wrapped in ``VecNormalize``
-(observations and rewards).  The run folder gets:
+``vf_gym.envs.sb3.HoldPitchSB3VecEnv`` (the native batch of ``n_envs`` rows
+in one numba call, through ``agents/sb3_vec.py``), wrapped in
+``VecNormalize`` (observations and rewards).  The run folder gets:
 
 * ``model.zip`` – the final policy;
 * ``vecnormalize.pkl`` (SB3's ``VecNormalize.save``) and
