@@ -273,6 +273,26 @@ class ThreadChooser:
                 self.interval = min(self.interval * 4, 4096)
 
 
+#: info keys read straight off the core's output row: (key, OUT column, factor to the key's unit)
+_PLAIN_INFO = (
+    ("f0_hz", ft.O_F0, 1.0),
+    ("pitch_error_st", ft.O_ERR_ST, 1.0),
+    ("oq", ft.O_OQ, 1.0),
+    ("p_lungs_pa", ft.O_PB, 1.0),
+    ("gap_mm", ft.O_GB, 1e3),
+    ("tension", ft.O_SB, 1.0),
+    ("q_lps", ft.O_Q, 1e3),
+    ("area_amplitude_mm2", ft.O_SAMP, 1e6),
+    ("contact_fraction", ft.O_CONTACT, 1.0),
+    ("reward_pitch", ft.O_R_PITCH, 1.0),
+    ("reward_irregular", ft.O_R_IRR, 1.0),
+    ("reward_rest", ft.O_R_REST, 1.0),
+    ("reward_action", ft.O_R_ACT, 1.0),
+    ("reward_air", ft.O_R_AIR, 1.0),
+    ("reward_loudness", ft.O_R_AMP, 1.0),
+)
+
+
 class FoldBatch:
     """N folds stepped together by the numba core (see the module docstring)."""
 
@@ -510,26 +530,12 @@ class FoldBatch:
         O = O.tolist()  # Python floats, one conversion
         fh = O[ft.O_FHMAX]
         return {
-            "f0_hz": O[ft.O_F0],
+            **{key: O[col] * f for key, col, f in _PLAIN_INFO},
             "target_hz": float(self.a["PAR"][i, ft.P_TARGET]),
-            "pitch_error_st": O[ft.O_ERR_ST],
-            "oq": O[ft.O_OQ],
             "regime": ft.REGIME_NAMES[int(O[ft.O_REGIME])],
             "phonating": O[ft.O_PHON] > 0.5,
             "irregularity": max(O[ft.O_IRRT], O[ft.O_IRRA]),
-            "p_lungs_pa": O[ft.O_PB],
-            "gap_mm": O[ft.O_GB] * 1e3,
-            "tension": O[ft.O_SB],
-            "q_lps": O[ft.O_Q] * 1e3,
-            "area_amplitude_mm2": O[ft.O_SAMP] * 1e6,
             "sigma_max_pa": float(self.sigma_c[i] * np.cbrt(fh)) if fh > 0 else 0.0,
-            "contact_fraction": O[ft.O_CONTACT],
-            "reward_pitch": O[ft.O_R_PITCH],
-            "reward_irregular": O[ft.O_R_IRR],
-            "reward_rest": O[ft.O_R_REST],
-            "reward_action": O[ft.O_R_ACT],
-            "reward_air": O[ft.O_R_AIR],
-            "reward_loudness": O[ft.O_R_AMP],
             "termination_reason": reason,
             "kernel_status": int(O[ft.O_STATUS]),
         }
@@ -545,26 +551,12 @@ class FoldBatch:
         fh = O[ft.O_FHMAX]
         sig = np.where(fh > 0, self.sigma_c * np.cbrt(np.maximum(fh, 0.0)), 0.0)
         d = {
-            "f0_hz": O[ft.O_F0],
+            **{key: O[col] * f for key, col, f in _PLAIN_INFO},
             "target_hz": self.a["PAR"][:, ft.P_TARGET].copy(),
-            "pitch_error_st": O[ft.O_ERR_ST],
-            "oq": O[ft.O_OQ],
             "regime": np.array(ft.REGIME_NAMES, dtype=object)[O[ft.O_REGIME].astype(np.int64)],
             "phonating": O[ft.O_PHON] > 0.5,
             "irregularity": np.maximum(O[ft.O_IRRT], O[ft.O_IRRA]),
-            "p_lungs_pa": O[ft.O_PB],
-            "gap_mm": O[ft.O_GB] * 1e3,
-            "tension": O[ft.O_SB],
-            "q_lps": O[ft.O_Q] * 1e3,
-            "area_amplitude_mm2": O[ft.O_SAMP] * 1e6,
             "sigma_max_pa": sig,
-            "contact_fraction": O[ft.O_CONTACT],
-            "reward_pitch": O[ft.O_R_PITCH],
-            "reward_irregular": O[ft.O_R_IRR],
-            "reward_rest": O[ft.O_R_REST],
-            "reward_action": O[ft.O_R_ACT],
-            "reward_air": O[ft.O_R_AIR],
-            "reward_loudness": O[ft.O_R_AMP],
             "termination_reason": reason,
             "kernel_status": O[ft.O_STATUS].astype(np.int64),
         }
