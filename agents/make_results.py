@@ -48,8 +48,8 @@ FOLDS = (("in-distribution", {}), ("f1 −3 %", {"f1": 100.0, "ratio": 1.05, "tu
 
 #: run folders of the shipped policies (see the commands in agents/README.md)
 RUNS = {"vf_gym/HoldPitch-v0": "runs/ppo_HoldPitch-v0_s0_1M",
-        "vf_gym/HoldPitchRandomFold-v0": "runs/ppo_HoldPitchRandomFold-v0_s0",
-        "vf_gym/HoldPitchTension-v0": "runs/ppo_HoldPitchTension-v0_s0"}
+        "vf_gym/HoldPitchRandomFold-v0": "runs/repro_HoldPitchRandomFold-v0_s0",
+        "vf_gym/HoldPitchTension-v0": "runs/repro_HoldPitchTension-v0_s0"}
 
 
 def short(env_id: str) -> str:
