@@ -400,3 +400,17 @@ def test_vector_infos_equal_single_infos():
             info = env.step(a)[4]
             for key, val in info.items():
                 assert vinfos[k][key][i] == val, key
+
+
+def test_last_area_trace_and_tuning_in_info():
+    env = gym.make("vf_gym/HoldPitchRandomFold-v0")
+    _, info = env.reset(seed=3)
+    obs, _, _, _, info = env.step(np.zeros(2, dtype=np.float32))
+    tr = env.unwrapped.last_area_trace()
+    assert tr.shape[1] == 2 and len(tr) > 10
+    assert np.all(np.diff(tr[:, 0]) > 0) and np.all(tr[:, 1] >= 0)
+    assert tr[-1, 0] - tr[0, 0] == pytest.approx(0.02, rel=0.05)  # one 20 ms control step
+    assert 90.0 <= info["f1_hz"] <= 130.0 and 1.03 <= info["f2_hz"] / info["f1_hz"] <= 1.08
+    vec = gym.make_vec("vf_gym/HoldPitchRandomFold-v0", num_envs=2)
+    _, vinfo = vec.reset(seed=3)
+    assert vinfo["f1_hz"].shape == (2,)

@@ -532,6 +532,8 @@ class FoldBatch:
         return {
             **{key: O[col] * f for key, col, f in _PLAIN_INFO},
             "target_hz": float(self.a["PAR"][i, ft.P_TARGET]),
+            "f1_hz": float(self.a["PAR"][i, ft.P_F1]),
+            "f2_hz": float(self.a["PAR"][i, ft.P_F2]),
             "regime": ft.REGIME_NAMES[int(O[ft.O_REGIME])],
             "phonating": O[ft.O_PHON] > 0.5,
             "irregularity": max(O[ft.O_IRRT], O[ft.O_IRRA]),
@@ -553,6 +555,8 @@ class FoldBatch:
         d = {
             **{key: O[col] * f for key, col, f in _PLAIN_INFO},
             "target_hz": self.a["PAR"][:, ft.P_TARGET].copy(),
+            "f1_hz": self.a["PAR"][:, ft.P_F1].copy(),
+            "f2_hz": self.a["PAR"][:, ft.P_F2].copy(),
             "regime": np.array(ft.REGIME_NAMES, dtype=object)[O[ft.O_REGIME].astype(np.int64)],
             "phonating": O[ft.O_PHON] > 0.5,
             "irregularity": np.maximum(O[ft.O_IRRT], O[ft.O_IRRA]),

@@ -116,6 +116,15 @@ class HoldPitchEnv(gym.Env):
       −``w_loudness`` (0.5) × min(|log2(area amplitude / target)|, 2);
     * on termination (model validity left) a further −``w_fail`` (500).
 
+    ``info`` also carries the measured quantities, in the units their names
+    give: ``f0_hz`` (0 when not phonating), ``target_hz``, ``f1_hz`` and
+    ``f2_hz`` (the episode's tuning at tension 1), ``pitch_error_st``, ``oq``,
+    ``regime`` ("regular", "irregular" or "rest"), ``phonating``,
+    ``irregularity``, ``p_lungs_pa``, ``gap_mm``, ``tension``, ``q_lps``,
+    ``area_amplitude_mm2``, ``sigma_max_pa`` (Eq. 34 on the step's largest
+    Hertz force), ``contact_fraction``, ``termination_reason`` and
+    ``kernel_status``.  :meth:`last_area_trace` returns S(t) of the last step.
+
     ## Starting State
 
     Target F0 drawn log-uniformly from the tuning's reachable regular band
@@ -223,13 +232,18 @@ class HoldPitchEnv(gym.Env):
                 self.render()
         return obs, reward, bool(fatal), False, info
 
+    def last_area_trace(self) -> np.ndarray:
+        """The glottal area S(t) the kernel recorded over the last step (or the
+        reset's pre-roll): an (n, 2) array of t [s] and S [m²], a copy."""
+        b = self._b
+        n = int(b.a["OUT"][0, ft.O_NREC])
+        return b.a["TR"][0, :n][:, [ft.kn.TR_T, ft.kn.TR_S]].copy()
+
     # ------------------------------------------------------------ render
     def _remember(self) -> None:
         if self.render_mode is None:
             return
-        b = self._b
-        n = int(b.a["OUT"][0, ft.O_NREC])
-        self._s_hist.append(b.a["TR"][0, :n, [ft.kn.TR_T, ft.kn.TR_S]].T.copy())
+        self._s_hist.append(self.last_area_trace())
         self._s_hist = self._s_hist[-5:]
 
     def render(self):
