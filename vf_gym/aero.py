@@ -230,8 +230,7 @@ def aero_coefficients(fold: FoldParams, g: float | None = None, nodes: int = GL_
     """:class:`AeroCoefficients` of ``fold`` at gap ``g`` (cached)."""
     gap = fold.g if g is None else float(g)
     v = shape_vector(fold, gap, nodes)
-    for arr in (v,):
-        arr.setflags(write=False)
+    v.setflags(write=False)  # cached and shared: read-only
     return AeroCoefficients(gap, fold.geometry.a_max + gap, v[:16], v[16:32], v[32:48])
 
 
