@@ -33,7 +33,7 @@ import numpy as np  # noqa: E402
 
 import vf_gym  # noqa: E402,F401
 from vf_gym import kernel as kn  # noqa: E402
-from vf_gym.aero import _GL_W, _GL_X, PROBE_OFFSET, shape_coefficients  # noqa: E402
+from vf_gym.aero import shape_from_table  # noqa: E402
 from vf_gym.envs import features as ft  # noqa: E402
 
 ENV_ID = "vf_gym/HoldPitch-v0"
@@ -74,8 +74,7 @@ def bench_single(n_steps: int) -> dict:
     best_k = np.inf
     best_kb = np.inf
     best_ks = np.inf
-    fold = u._b.folds[0]
-    geo = fold.geometry
+    table = u._b.table
     fv = A["FV"][0].copy()
     tr = np.empty_like(A["TR"][0])
     ev = np.empty_like(A["EV"][0])
@@ -101,14 +100,13 @@ def bench_single(n_steps: int) -> dict:
         args = [(r[1][None], r[2][None], np.array([r[3]]), np.array([r[4]]), np.array([r[5]]),
                  np.array([r[6]]), float(r[6]), np.empty(48)) for r in rec]
         prev = numba.get_num_threads()
-        numba.set_num_threads(1)  # as the single env does for its batch of one
+        numba.set_num_threads(1)  # one row: no worker threads
         for with_shape in (False, True):
             ys = [r[0].copy()[None] for r in rec]
             t = time.perf_counter()
             for y, (sa, sb, pa, pb, ga, gb, g, shb) in zip(ys, args):
-                if with_shape:  # the aerodynamic coefficients at the new gap (aero.shape_coefficients)
-                    shape_coefficients(geo.L, geo.h, fold.L1, fold.l, geo.a1, geo.a2, g,
-                                       geo.L - PROBE_OFFSET, _GL_X, _GL_W, shb)
+                if with_shape:  # the aerodynamic coefficients at the new gap (the env's table)
+                    shape_from_table(table.edges, table.coef, g, shb)
                 kn.advance_batch(y, FV, sa, sb, pa, pb, ga, gb, kn.SMOOTH_LAG, cfg.t_smooth, cfg.tau,
                                  cfg.n_steps, cfg.rec_every, TR, EV, SC, out)
             dt = (time.perf_counter() - t) / n_steps
@@ -211,7 +209,7 @@ def main() -> None:
           f"ratio {s['ratio']:.3f} (target <= 1.3)")
     print(f"  vs kernel.advance_batch at N=1 (the faster, prange'd build of the same kernel): "
           f"{s['kernel_batch_us']:.1f} us; ratio {s['ratio_batch']:.3f}")
-    print(f"  vs that plus the aerodynamic shape coefficients at each new gap: "
+    print(f"  vs that plus the shape coefficients at each new gap (aero.shape_from_table): "
           f"{s['kernel_shape_us']:.1f} us; ratio {s['ratio_shape']:.3f}")
     pend = bench_pendulum(2000)
     print(f"Pendulum-v1: {pend:.1f} us/step; HoldPitch single step = {s['env_step_us'] / pend:.1f}x Pendulum")

@@ -225,6 +225,90 @@ def shape_vector(fold: FoldParams, g: float | None = None, nodes: int = GL_NODES
     return out
 
 
+#: ratio of the upper to the lower end of one piece of a :class:`ShapeTable`,
+#: and the Chebyshev nodes per piece.  The coefficients are analytic in g
+#: away from g = 0 (where H̄ → 0 at the apex), so pieces in geometric
+#: progression keep the same accuracy down to small gaps: 16 nodes on pieces
+#: of ratio 1.25 reproduce the quadrature to ~1e-13 of each coefficient's
+#: range (tests/test_aero.py), at the level of the quadrature's own rounding.
+TABLE_RATIO = 1.25
+TABLE_NODES = 16
+
+
+@dataclass(frozen=True)
+class ShapeTable:
+    """Piecewise Chebyshev interpolant of the 48 shape coefficients in the gap g.
+
+    For the environments, whose gap changes every control step: evaluating
+    the table (:func:`shape_from_table`, ≈ 0.5 µs) replaces the graded
+    quadrature of :func:`shape_coefficients` (≈ 8 µs).  ``edges`` [m] are the
+    piece ends (geometric in g); ``coef[j, k, i]`` is the k-th Chebyshev
+    coefficient of shape coefficient i on piece j.  A gap outside
+    [edges[0], edges[-1]] is evaluated on the nearest piece (extrapolated).
+    """
+
+    edges: np.ndarray
+    coef: np.ndarray
+
+    def __call__(self, g: float) -> np.ndarray:
+        out = np.empty(48)
+        shape_from_table(self.edges, self.coef, float(g), out)
+        return out
+
+
+def shape_table(fold: FoldParams, g_lo: float, g_hi: float,
+                ratio: float = TABLE_RATIO, nodes: int = TABLE_NODES) -> ShapeTable:
+    """:class:`ShapeTable` of ``fold``'s geometry for gaps in [g_lo, g_hi] [m].
+
+    The coefficients depend on the geometry only (not on the tuning).  On
+    each piece [a, b] the exact coefficients (:func:`shape_vector`) at the
+    Chebyshev points g_k = (a + b)/2 + (b − a)/2 cos θ_k, θ_k = π(k + ½)/n,
+    give c_j = (2/n) Σ_k f(g_k) cos(j θ_k) (c_0 halved).
+    """
+    if not (0.0 < g_lo < g_hi and math.isfinite(g_hi)):
+        raise ValueError(f"(g_lo, g_hi) = ({g_lo!r}, {g_hi!r}) is invalid; expected 0 < g_lo < g_hi")
+    if not ratio > 1.0:
+        raise ValueError(f"ratio = {ratio!r} is invalid; expected > 1")
+    if not (isinstance(nodes, int) and nodes >= 2):
+        raise ValueError(f"nodes = {nodes!r} is invalid; expected an integer >= 2")
+    m = max(1, int(math.ceil(math.log(g_hi / g_lo) / math.log(ratio) - 1e-9)))
+    edges = g_lo * (g_hi / g_lo) ** (np.arange(m + 1) / m)
+    edges[0], edges[-1] = g_lo, g_hi
+    theta = np.pi * (np.arange(nodes) + 0.5) / nodes
+    basis = np.cos(np.outer(np.arange(nodes), theta))  # [j, k] = T_j(x_k)
+    coef = np.empty((m, nodes, 48))
+    for j in range(m):
+        a, b = edges[j], edges[j + 1]
+        f = np.array([shape_vector(fold, 0.5 * (a + b) + 0.5 * (b - a) * x) for x in np.cos(theta)])
+        coef[j] = (2.0 / nodes) * basis @ f
+        coef[j, 0] *= 0.5
+    edges.setflags(write=False)
+    coef.setflags(write=False)
+    return ShapeTable(edges, coef)
+
+
+@njit(cache=True)
+def shape_from_table(edges, coef, g, out):
+    """out = the 48 shape coefficients at gap g from a :class:`ShapeTable` (Clenshaw)."""
+    m = edges.shape[0] - 1
+    j = 0
+    while j < m - 1 and g > edges[j + 1]:
+        j += 1
+    a = edges[j]
+    b = edges[j + 1]
+    x = (2.0 * g - a - b) / (b - a)
+    x2 = 2.0 * x
+    n = coef.shape[1]
+    for i in range(48):
+        b1 = 0.0
+        b2 = 0.0
+        for k in range(n - 1, 0, -1):
+            t = coef[j, k, i] + x2 * b1 - b2
+            b2 = b1
+            b1 = t
+        out[i] = coef[j, 0, i] + x * b1 - b2
+
+
 @lru_cache(maxsize=1024)
 def aero_coefficients(fold: FoldParams, g: float | None = None, nodes: int = GL_NODES) -> AeroCoefficients:
     """:class:`AeroCoefficients` of ``fold`` at gap ``g`` (cached)."""

@@ -15,13 +15,14 @@ import math
 import time
 from collections import deque
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 import numba
 import numpy as np
 from gymnasium import spaces
 
 from .. import kernel as kn
-from ..aero import _GL_W, _GL_X, PROBE_OFFSET, shape_vector
+from ..aero import ShapeTable, shape_from_table, shape_table
 from ..params import FoldParams, check_range
 from ..simulate import fold_vector
 from . import features as ft
@@ -53,6 +54,16 @@ MEASURED = np.array([1, 1, 1, 1, 1, 1, 1, 1, 0, 0, 0, 0], dtype=bool)
 TERMINATION_REASONS = {kn.ST_NONFINITE: "nonfinite", kn.ST_V1_BOUND: "v1_bound",
                        kn.ST_SLIDING: "sliding_contact"}
 
+
+
+@lru_cache(maxsize=16)
+def _shape_table(fold: FoldParams, g_lo: float, g_hi: float) -> ShapeTable:
+    """The env's table of the aerodynamic shape coefficients over its gap range.
+
+    It depends on the fold's geometry only, so the randomised and tensioned
+    folds of one env share it; cached because a vector env of N rows and N
+    single envs would otherwise each build the same one (≈ 1 ms)."""
+    return shape_table(fold, g_lo, g_hi)
 
 def _check(name: str, ok: bool, value, valid: str) -> None:
     if not ok:
@@ -284,6 +295,7 @@ _PLAIN_INFO = (
     ("q_lps", ft.O_Q, 1e3),
     ("area_amplitude_mm2", ft.O_SAMP, 1e6),
     ("contact_fraction", ft.O_CONTACT, 1.0),
+    ("sigma_max_pa", ft.O_SIGMA, 1.0),
     ("reward_pitch", ft.O_R_PITCH, 1.0),
     ("reward_irregular", ft.O_R_IRR, 1.0),
     ("reward_rest", ft.O_R_REST, 1.0),
@@ -310,7 +322,7 @@ class FoldBatch:
         self.obs_lo, self.obs_hi = lo, hi
         self.a = ft.empty_rows(n, self.n_rec, self.n_ev, len(lo))
         self.gs = cfg.global_settings()
-        self.glx, self.glw = _GL_X, _GL_W
+        self.table = _shape_table(cfg.fold, *cfg.gap_range)
         self.active = np.zeros(n, dtype=np.bool_)
         self.active_one = np.ones(1, dtype=np.bool_)
         self.folds: list[FoldParams] = [cfg.fold] * n
@@ -323,9 +335,27 @@ class FoldBatch:
         if cfg.obs_mode == "waveform":
             self.measured[-2 * cfg.n_wave:] = True
         self.wave_idx = np.linspace(0, self.n_rec - 2, cfg.n_wave).round().astype(np.int64)
-        # sigma_max constants: sigma = c * F^(1/3) (Eq. 34)
-        self.sigma_c = np.zeros(n)
         self.fold_cache: dict[tuple[float, float], tuple] = {}
+        self.plain_actions = not (cfg.action_delay or cfg.pressure_drift > 0.0 or cfg.target_schedule_every)
+        self._views()
+
+    def _views(self) -> None:
+        """Views of row 0 for the single env's fast path (rebuilt after unpickling,
+        which would turn them into copies)."""
+        self.ctrl_one = self.a["CTRL"][0]
+        self.act_one = self.ctrl_one[ft.C_A0:ft.C_A0 + self.cfg.n_act]
+        self.out_one = self.a["OUT"][0]
+        self.obs_one = self.a["OBS"][0]
+
+    def __getstate__(self) -> dict:
+        d = self.__dict__.copy()
+        for k in ("ctrl_one", "act_one", "out_one", "obs_one"):
+            del d[k]
+        return d
+
+    def __setstate__(self, d: dict) -> None:
+        self.__dict__.update(d)
+        self._views()
 
     # ------------------------------------------------------------ mapping
     @staticmethod
@@ -342,8 +372,7 @@ class FoldBatch:
             fv = fold_vector(fold, v1_max=cfg.v1_max)
             geo = fold.geometry
             par = np.zeros(ft.NPAR)
-            par[ft.P_L], par[ft.P_H], par[ft.P_L1], par[ft.P_LL] = geo.L, geo.h, fold.L1, fold.l
-            par[ft.P_A1], par[ft.P_A2], par[ft.P_XP] = geo.a1, geo.a2, geo.L - PROBE_OFFSET
+            par[ft.P_H] = geo.h
             par[ft.P_K0:ft.P_K0 + 4] = fv[kn.F_K:kn.F_K + 4]
             par[ft.P_F1], par[ft.P_F2] = f1, f2
             par[ft.P_DF1], par[ft.P_DF2] = fold.tuning.df1, fold.tuning.df2
@@ -389,15 +418,14 @@ class FoldBatch:
                 s0 = _num("options['tension']", opts.get("tension", 1.0), *cfg.tension_range)
             fold, fv, par, sig_c = self._fold_rows(f1, f2)
             self.folds[i] = fold
-            self.sigma_c[i] = sig_c
+            A["PAR"][i, ft.P_SIGC] = sig_c
             A["FV"][i] = fv
             A["PAR"][i] = par
             A["PAR"][i, ft.P_TARGET] = target
             A["PAR"][i, ft.P_AMP_TARGET] = cfg.loudness_target or 0.0
             A["Y"][i] = kn.new_state(0.1e-3, 0.1e-3, fold.l)
-            sh = shape_vector(fold, g0)
-            A["SHA"][i] = sh
-            A["SHB"][i] = sh
+            shape_from_table(self.table.edges, self.table.coef, g0, A["SHA"][i])
+            A["SHB"][i] = A["SHA"][i]
             A["SCR"][i] = 0.0
             ft.reset_tracker(A["TRK"][i])
             c = A["CTRL"][i]
@@ -429,16 +457,15 @@ class FoldBatch:
 
     def _run(self, active) -> None:
         A = self.a
-        # The parallel build is used for one row too: numba compiles the
-        # prange'd core about 1.8x faster than a serial one (measured, see
-        # docs/envs.md), and one build keeps single == vector bitwise.  A
-        # batch of one runs on the calling thread only (no worker wake-ups).
         args = (A["Y"], A["FV"], A["PAR"], A["CTRL"], A["SHA"], A["SHB"], A["SCR"], A["TR"], A["EV"],
-                A["TRK"], self.glx, self.glw, self.gs, A["OUT"], A["OBS"], self.wave_idx, self.obs_lo, self.obs_hi,
-                active)
-        if self.n == 1:
-            threads = 1
-        elif self.num_threads == "auto":
+                A["TRK"], self.table.edges, self.table.coef, self.gs, A["OUT"], A["OBS"], self.wave_idx,
+                self.obs_lo, self.obs_hi)
+        if self.n == 1:  # serial entry point: no worker threads, no thread-count switch
+            if active[0]:
+                ft.step_first(*args)
+            return
+        args += (active,)
+        if self.num_threads == "auto":
             key = self._auto.choose()
             threads = self._auto.threads(key)
         else:
@@ -460,9 +487,10 @@ class FoldBatch:
     def set_actions(self, actions: np.ndarray, rows, rngs) -> None:
         """Validated actions [N, n_act] (NaN/inf already rejected) -> controls of ``rows``.
 
-        The core maps them to commands (and adds the pressure drift)."""
+        The core clips them to [-1, 1] and maps them to commands (and adds the
+        pressure drift)."""
         cfg = self.cfg
-        act = np.clip(actions, -1.0, 1.0)
+        act = actions
         if cfg.action_delay:
             eff = np.empty_like(act)
             for i in rows:
@@ -491,6 +519,11 @@ class FoldBatch:
                     self.a["PAR"][i, ft.P_TARGET] = float(
                         np.exp(rngs[i].uniform(math.log(band[0]), math.log(band[1]))))
 
+    def set_action_one(self, action: np.ndarray) -> None:
+        """:meth:`set_actions` for a batch of one without delay, drift or schedule."""
+        self.act_one[:] = action
+        self.ctrl_one[ft.C_MAP] = 1.0
+
     def step(self, active) -> np.ndarray:
         """Run the core on ``active`` rows; returns the fatal status per row (0 = fine)."""
         pre = self.failed.copy()
@@ -502,9 +535,10 @@ class FoldBatch:
     def step_one(self) -> int:
         """:meth:`step` for a batch of one (fewer array operations): the fatal status."""
         pre = int(self.failed[0])
-        self.failed[0] = 0
+        if pre:
+            self.failed[0] = 0
         self._run(self.active_one)
-        return pre if pre else int(self.a["OUT"][0, ft.O_STATUS]) & kn.FATAL
+        return pre if pre else int(self.out_one[ft.O_STATUS]) & kn.FATAL
 
     # ------------------------------------------------------------ outputs
     def observations(self, rngs=None, rows=None) -> np.ndarray:
@@ -520,27 +554,24 @@ class FoldBatch:
         return obs.astype(np.float32)
 
     def info_row(self, i: int, fatal: int) -> dict:
-        O = self.a["OUT"][i]
+        O = self.a["OUT"][i].tolist()  # Python floats, one conversion each
+        par = self.a["PAR"][i].tolist()
         reason = "none"
         if fatal:
             for bit, name in TERMINATION_REASONS.items():  # first bit wins, as in info_arrays
                 if fatal & bit:
                     reason = name
                     break
-        O = O.tolist()  # Python floats, one conversion
-        fh = O[ft.O_FHMAX]
-        return {
-            **{key: O[col] * f for key, col, f in _PLAIN_INFO},
-            "target_hz": float(self.a["PAR"][i, ft.P_TARGET]),
-            "f1_hz": float(self.a["PAR"][i, ft.P_F1]),
-            "f2_hz": float(self.a["PAR"][i, ft.P_F2]),
-            "regime": ft.REGIME_NAMES[int(O[ft.O_REGIME])],
-            "phonating": O[ft.O_PHON] > 0.5,
-            "irregularity": max(O[ft.O_IRRT], O[ft.O_IRRA]),
-            "sigma_max_pa": float(self.sigma_c[i] * np.cbrt(fh)) if fh > 0 else 0.0,
-            "termination_reason": reason,
-            "kernel_status": int(O[ft.O_STATUS]),
-        }
+        d = {key: O[col] * f for key, col, f in _PLAIN_INFO}
+        d["target_hz"] = par[ft.P_TARGET]
+        d["f1_hz"] = par[ft.P_F1]
+        d["f2_hz"] = par[ft.P_F2]
+        d["regime"] = ft.REGIME_NAMES[int(O[ft.O_REGIME])]
+        d["phonating"] = O[ft.O_PHON] > 0.5
+        d["irregularity"] = max(O[ft.O_IRRT], O[ft.O_IRRA])
+        d["termination_reason"] = reason
+        d["kernel_status"] = int(O[ft.O_STATUS])
+        return d
 
     def info_arrays(self, fatal: np.ndarray) -> dict:
         """The infos of all rows as Gymnasium vector infos (arrays plus ``_key`` masks)."""
@@ -550,8 +581,6 @@ class FoldBatch:
         if fatal.any():
             for bit, name in reversed(list(TERMINATION_REASONS.items())):
                 reason[(fatal & bit) != 0] = name
-        fh = O[ft.O_FHMAX]
-        sig = np.where(fh > 0, self.sigma_c * np.cbrt(np.maximum(fh, 0.0)), 0.0)
         d = {
             **{key: O[col] * f for key, col, f in _PLAIN_INFO},
             "target_hz": self.a["PAR"][:, ft.P_TARGET].copy(),
@@ -560,7 +589,6 @@ class FoldBatch:
             "regime": np.array(ft.REGIME_NAMES, dtype=object)[O[ft.O_REGIME].astype(np.int64)],
             "phonating": O[ft.O_PHON] > 0.5,
             "irregularity": np.maximum(O[ft.O_IRRT], O[ft.O_IRRA]),
-            "sigma_max_pa": sig,
             "termination_reason": reason,
             "kernel_status": O[ft.O_STATUS].astype(np.int64),
         }

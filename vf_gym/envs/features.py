@@ -13,7 +13,8 @@ Per control step :func:`step_row`
 
 1. computes the end values (p_b, g_b, tension s_b) of the smoothed commands
    (hold / linear ramp / first-order lag, see :mod:`vf_gym.kernel`),
-2. updates the aerodynamic shape coefficients at g_b (and, for the tension
+2. updates the aerodynamic shape coefficients at g_b from the env's
+   :class:`vf_gym.aero.ShapeTable` (and, for the tension
    variant, the stiffness and damping of the fold vector at s_b),
 3. advances the kernel by ``n_steps`` RK4 sub-steps in one call,
 4. feeds the kernel's exact events (closings, openings, cycle markers) into a
@@ -47,7 +48,7 @@ import numpy as np
 from numba import njit, prange
 
 from .. import kernel as kn
-from ..aero import shape_coefficients
+from ..aero import shape_from_table
 
 # ------------------------------------------------------------------ layouts
 #: cycles kept in the tracker's ring buffer
@@ -60,13 +61,14 @@ NCF = 4
 NTRK = K_RING + NC * NCF
 
 # per-row parameters (constant within an episode)
-(P_L, P_H, P_L1, P_LL, P_A1, P_A2, P_XP,  # geometry for aero.shape_coefficients
+(P_H,  # fold length h [m] (for the flow rate, Eq. 31)
  P_K0, P_K1, P_K2, P_K3,  # stiffness matrix at tension 1 (row-major)
  P_F1, P_F2, P_DF1, P_DF2,  # tuning at tension 1 [Hz]
  P_TARGET,  # target F0 [Hz]
  P_AMP_TARGET,  # loudness (area amplitude) target [m^2]; <= 0: none
- ) = range(17)
-NPAR = 17
+ P_SIGC,  # impact stress sigma_max = P_SIGC * F_H^(1/3) (Eq. 34) [Pa N^-1/3]
+ ) = range(12)
+NPAR = 12
 
 # control row
 (C_PCUR, C_GCUR, C_SCUR,  # smoothed values at the end of the previous step
@@ -93,8 +95,8 @@ NFEAT = 12
 (O_F0, O_ERR_ST, O_OQ, O_SAMP, O_SMEAN, O_PAMP, O_IRRT, O_IRRA, O_PHON, O_CONTACT,
  O_FHMAX, O_Q, O_REGIME, O_STATUS, O_NREC, O_NEV, O_SMAX,
  O_R_PITCH, O_R_IRR, O_R_REST, O_R_ACT, O_R_AIR, O_R_AMP, O_REWARD,
- O_PB, O_GB, O_SB, O_V1) = range(28)
-NOUT = 28
+ O_PB, O_GB, O_SB, O_V1, O_SIGMA) = range(29)
+NOUT = 29
 
 REGIME_REST, REGIME_REGULAR, REGIME_IRREGULAR = 0, 1, 2
 REGIME_NAMES = ("rest", "regular", "irregular")
@@ -205,7 +207,7 @@ def _norm(v, lo, hi):
 
 
 @njit(cache=True)
-def step_row(y, fv, par, ctrl, sha, shb, scratch, trace, events, trk, glx, glw, gs, out,
+def step_row(y, fv, par, ctrl, sha, shb, scratch, trace, events, trk, tedges, tcoef, gs, out,
              obs, widx, olo, ohi):
     """One control step of one fold (see the module docstring). Returns the kernel status."""
     tau = gs[G_TAU]
@@ -213,8 +215,11 @@ def step_row(y, fv, par, ctrl, sha, shb, scratch, trace, events, trk, glx, glw, 
     rec = int(gs[G_REC])
     kind = int(gs[G_SMOOTH])
     span = n_steps * tau
-    # 0. commands from the normalised actions
+    # 0. commands from the normalised actions, clipped to [-1, 1] here (so
+    # Python writes them unchecked; the action-change penalty sees them clipped)
     if ctrl[C_MAP] > 0.5:
+        for i in range(int(gs[G_NACT])):
+            ctrl[C_A0 + i] = min(max(ctrl[C_A0 + i], -1.0), 1.0)
         p = _map(ctrl[C_A0], gs[G_PLO], gs[G_PHI]) + ctrl[C_PDRIFT]
         ctrl[C_PCMD] = min(max(p, gs[G_PLO]), gs[G_PHI])
         ctrl[C_GCMD] = _map(ctrl[C_A1], gs[G_GLO], gs[G_GHI])
@@ -233,8 +238,7 @@ def step_row(y, fv, par, ctrl, sha, shb, scratch, trace, events, trk, glx, glw, 
         s_b = ctrl[C_SCMD]
     # 2. coefficients at the end values
     if g_b != g_a:
-        shape_coefficients(par[P_L], par[P_H], par[P_L1], par[P_LL], par[P_A1], par[P_A2], g_b,
-                           par[P_XP], glx, glw, shb)
+        shape_from_table(tedges, tcoef, g_b, shb)
     else:
         for i in range(48):
             shb[i] = sha[i]
@@ -337,6 +341,7 @@ def step_row(y, fv, par, ctrl, sha, shb, scratch, trace, events, trk, glx, glw, 
         out[O_REGIME] = REGIME_REST
     out[O_CONTACT] = min(max(closed / span, 0.0), 1.0) if t1 > t0 else 0.0
     out[O_FHMAX] = _last_max(trk, C_FH, 4) if phon else fh_step
+    out[O_SIGMA] = par[P_SIGC] * np.cbrt(out[O_FHMAX]) if out[O_FHMAX] > 0.0 else 0.0
     H0 = fv[kn.F_amax] + g_b
     U0 = kn.inlet_velocity(p_b, H0, fv[kn.F_aL], fv[kn.F_rho])
     q = 2.0 * H0 * par[P_H] * U0
@@ -409,13 +414,24 @@ def step_row(y, fv, par, ctrl, sha, shb, scratch, trace, events, trk, glx, glw, 
 
 
 @njit(cache=True, parallel=True)
-def step_batch(Y, FV, PAR, CTRL, SHA, SHB, SCR, TR, EV, TRK, glx, glw, gs, OUT, OBS, widx, olo, ohi,
+def step_batch(Y, FV, PAR, CTRL, SHA, SHB, SCR, TR, EV, TRK, tedges, tcoef, gs, OUT, OBS, widx, olo, ohi,
                active):
     """:func:`step_row` over the rows with ``active[i]`` in parallel."""
     for i in prange(Y.shape[0]):
         if active[i]:
             step_row(Y[i], FV[i], PAR[i], CTRL[i], SHA[i], SHB[i], SCR[i], TR[i], EV[i], TRK[i],
-                     glx, glw, gs, OUT[i], OBS[i], widx, olo, ohi)
+                     tedges, tcoef, gs, OUT[i], OBS[i], widx, olo, ohi)
+
+
+@njit(cache=True)
+def step_first(Y, FV, PAR, CTRL, SHA, SHB, SCR, TR, EV, TRK, tedges, tcoef, gs, OUT, OBS, widx, olo, ohi):
+    """:func:`step_row` on row 0 on the calling thread: the single env's entry point.
+
+    Serial, so that a batch of one neither wakes numba's worker threads nor
+    has to switch the thread count (≈ 4–7 µs a step); the row's numbers are
+    those of :func:`step_batch` bit for bit (tests/test_envs.py)."""
+    return step_row(Y[0], FV[0], PAR[0], CTRL[0], SHA[0], SHB[0], SCR[0], TR[0], EV[0], TRK[0],
+                    tedges, tcoef, gs, OUT[0], OBS[0], widx, olo, ohi)
 
 
 def empty_rows(n: int, n_rec: int, n_ev: int, n_obs: int) -> dict[str, np.ndarray]:

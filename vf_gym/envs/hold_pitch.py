@@ -13,11 +13,15 @@ from ._batch import FEATURE_NAMES, Config, FoldBatch
 
 
 def check_action(action, n_act: int) -> np.ndarray:
-    """Actions as float64 [..., n_act]; NaN/inf or a wrong shape raise ValueError."""
+    """Actions as float64 [..., n_act]; NaN/inf or a wrong shape raise ValueError.
+
+    Values outside [-1, 1] are legal and clipped by the core."""
     a = np.asarray(action, dtype=np.float64)
     if a.shape[-1:] != (n_act,):
         raise ValueError(f"action has shape {a.shape}; expected (..., {n_act})")
-    if not math.isfinite(a.sum()):  # NaN and ±inf propagate into the sum (inf − inf = NaN)
+    # one action: Python floats are checked faster than a numpy reduction
+    ok = all(map(math.isfinite, a.tolist())) if a.ndim == 1 else bool(np.isfinite(a).all())
+    if not ok:
         raise ValueError(f"action = {action!r} is not finite")
     return a
 
@@ -215,13 +219,18 @@ class HoldPitchEnv(gym.Env):
     def step(self, action):
         if not self._ready:
             raise RuntimeError("call reset() before step()")
-        a = check_action(action, self.cfg.n_act).reshape(1, self.cfg.n_act)
-        rngs = [self.np_random]
+        a = check_action(action, self.cfg.n_act)
         b = self._b
-        b.set_actions(a, self._rows, rngs)
+        if b.plain_actions:  # no delay, drift or schedule: the action goes straight to the core
+            b.set_action_one(a)
+        else:
+            b.set_actions(a.reshape(1, self.cfg.n_act), self._rows, [self.np_random])
         fatal = b.step_one()
-        obs = b.observations(rngs, [0])[0] if self.cfg.obs_noise > 0.0 else b.a["OBS"][0].astype(np.float32)
-        reward = float(b.a["OUT"][0, ft.O_REWARD])
+        if self.cfg.obs_noise > 0.0:
+            obs = b.observations([self.np_random], [0])[0]
+        else:
+            obs = b.obs_one.astype(np.float32)
+        reward = float(b.out_one[ft.O_REWARD])
         if fatal:
             reward -= self.cfg.w_fail
             self._ready = False
