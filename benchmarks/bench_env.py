@@ -121,27 +121,35 @@ def bench_single(n_steps: int) -> dict:
             "steps_per_s": 1.0 / best_env}
 
 
-def time_loop(step_fn, reset_fn, acts, repeats: int = 3) -> float:
-    """Best of ``repeats`` timed passes (the machine is shared: the minimum is the least disturbed)."""
-    best = np.inf
+def time_passes(runs: dict, acts, repeats: int) -> dict:
+    """Best time of ``repeats`` passes over ``acts`` for each named (step, reset) pair.
+
+    The passes are interleaved (one of each per round), so a change of the
+    machine's load during the run touches every contender alike; the minimum
+    is the least disturbed pass."""
+    best = {name: np.inf for name in runs}
     for _ in range(repeats):
-        reset_fn()
-        for a in acts[:3]:
-            step_fn(a)
-        t = time.perf_counter()
-        for a in acts:
-            step_fn(a)
-        best = min(best, time.perf_counter() - t)
+        for name, (step_fn, reset_fn) in runs.items():
+            reset_fn()
+            for a in acts[:3]:
+                step_fn(a)
+            t = time.perf_counter()
+            for a in acts:
+                step_fn(a)
+            best[name] = min(best[name], time.perf_counter() - t)
     return best
 
 
-def bench_vector(ns, n_steps: int) -> list[dict]:
+def time_loop(step_fn, reset_fn, acts, repeats: int = 3) -> float:
+    return time_passes({"x": (step_fn, reset_fn)}, acts, repeats)["x"]
+
+
+def bench_vector(ns, n_steps: int, repeats: int) -> list[dict]:
     rows = []
     for n in ns:
         acts = actions(n_steps, n)
         venv = gym.make_vec(ENV_ID, num_envs=n)
         assert type(venv.unwrapped).__name__ == "HoldPitchVectorEnv"
-        t_vec = time_loop(venv.step, lambda v=venv: v.reset(seed=0), acts)
         singles = [gym.make(ENV_ID) for _ in range(n)]
 
         def loop_step(a, singles=singles):
@@ -154,9 +162,11 @@ def bench_vector(ns, n_steps: int) -> list[dict]:
             for i, e in enumerate(singles):
                 e.reset(seed=i)
 
-        t_loop = time_loop(loop_step, loop_reset, acts)
         sync = gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="sync")
-        t_sync = time_loop(sync.step, lambda s=sync: s.reset(seed=0), acts)
+        t = time_passes({"native": (venv.step, lambda v=venv: v.reset(seed=0)),
+                         "loop": (loop_step, loop_reset),
+                         "sync": (sync.step, lambda s=sync: s.reset(seed=0))}, acts, repeats)
+        t_vec, t_loop, t_sync = t["native"], t["loop"], t["sync"]
         per = lambda t, n=n: t / (n_steps * n) * 1e6  # noqa: E731
         rows.append({"N": n, "native_us_per_fold": per(t_vec), "loop_us_per_fold": per(t_loop),
                      "sync_us_per_fold": per(t_sync), "speedup_vs_loop": t_loop / t_vec,
@@ -213,7 +223,7 @@ def main() -> None:
           f"{s['kernel_shape_us']:.1f} us; ratio {s['ratio_shape']:.3f}")
     pend = bench_pendulum(2000)
     print(f"Pendulum-v1: {pend:.1f} us/step; HoldPitch single step = {s['env_step_us'] / pend:.1f}x Pendulum")
-    for r in bench_vector((1, 8, 64, 256), n_vec):
+    for r in bench_vector((1, 8, 64, 256), n_vec, 3 if args.quick else 5):
         print(f"N={r['N']:4d}: native {r['native_us_per_fold']:7.1f} us/fold-step "
               f"({r['native_fold_steps_per_s']:.0f} fold-steps/s), loop {r['loop_us_per_fold']:7.1f}, "
               f"sync {r['sync_us_per_fold']:7.1f}; speed-up vs loop {r['speedup_vs_loop']:.2f}x, "

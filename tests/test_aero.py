@@ -11,6 +11,7 @@ from vf_gym.aero import (
     inner_integrals,
     p_lungs_from_u0,
     q_from_u0,
+    shape_table,
     shape_vector,
     u0_from_p_lungs,
     u0_from_q,
@@ -180,3 +181,34 @@ def test_errata_fig10_text_inconsistency():
     f = FoldParams(g=0.3e-3)
     assert p_lungs_from_u0(f, u0_from_q(f, 0.46e-3)) == pytest.approx(1520.0, rel=0.01)
     assert q_from_u0(f, u0_from_p_lungs(f, 1300.0)) * 1e3 == pytest.approx(0.425, abs=0.01)
+
+
+# ------------------------------------------------------------------ the environments' table in g
+@pytest.mark.parametrize("g_lo, g_hi", [(0.18e-3, 0.6e-3), (0.02e-3, 3e-3)])
+def test_shape_table_reproduces_the_quadrature(g_lo, g_hi):
+    """Piecewise Chebyshev table (16 nodes, pieces of ratio 1.25) vs the graded
+    quadrature at 400 gaps: within 1e-12 of each coefficient's largest magnitude
+    over the range (measured: 8e-14 and 1.2e-13)."""
+    table = shape_table(FOLD, g_lo, g_hi)
+    gaps = np.geomspace(g_lo, g_hi, 400)
+    exact = np.array([shape_vector(FOLD, g) for g in gaps])
+    approx = np.array([table(g) for g in gaps])
+    scale = np.abs(exact).max(axis=0)
+    assert np.max(np.abs(approx - exact) / scale) < 1e-12
+    # the ends of the range are interpolation points' neighbours, not extrapolation
+    assert np.allclose(table(g_lo), shape_vector(FOLD, g_lo), rtol=1e-11, atol=0)
+
+
+def test_shape_table_depends_on_geometry_only():
+    a = shape_table(FOLD, 0.2e-3, 0.4e-3)
+    b = shape_table(FOLD.with_(f1=150.0, f2=160.0), 0.2e-3, 0.4e-3)
+    assert np.array_equal(a.coef, b.coef) and np.array_equal(a.edges, b.edges)
+
+
+@pytest.mark.parametrize("kwargs, name", [({"g_lo": 0.0, "g_hi": 1e-3}, "g_lo"),
+                                          ({"g_lo": 2e-3, "g_hi": 1e-3}, "g_lo"),
+                                          ({"g_lo": 1e-4, "g_hi": 1e-3, "ratio": 1.0}, "ratio"),
+                                          ({"g_lo": 1e-4, "g_hi": 1e-3, "nodes": 1}, "nodes")])
+def test_shape_table_rejects_bad_arguments(kwargs, name):
+    with pytest.raises(ValueError, match=name):
+        shape_table(FOLD, **kwargs)

@@ -76,7 +76,10 @@ def test_make_vec_is_native():
 
 @pytest.mark.parametrize("env_id", IDS)
 def test_vector_equals_single(env_id):
-    n, steps, horizon = 8, 16, 6
+    """make_vec's native env = n single envs, bit for bit.  n = 11 gives two
+    lockstep blocks of the lane kernel (vf_gym.kernel_lanes.W = 8), one of them
+    part-filled, and autoreset rows leave lanes idle."""
+    n, steps, horizon = 11, 16, 6
     rng = np.random.default_rng(3)
     acts = rng.uniform(-1, 1, (steps, n, n_act(env_id))).astype(np.float32)
     acts[:, 0, :] = 1.0  # one row at the extreme: terminations and autoreset
@@ -102,9 +105,9 @@ def test_vector_equals_single(env_id):
             done = te or tr
         for k, (o, r, te, tr, f0) in enumerate(rows):
             vo, vr, vte, vtr, vf0 = V[k]
-            np.testing.assert_allclose(vo[i], o, rtol=0, atol=1e-12)
-            assert abs(vr[i] - r) <= 1e-12 and vte[i] == te and vtr[i] == tr
-            assert abs(vf0[i] - f0) <= 1e-12
+            assert np.array_equal(vo[i], o)  # the acceptance asks for 1e-12; they are equal
+            assert vr[i] == r and vte[i] == te and vtr[i] == tr
+            assert vf0[i] == f0
 
 
 def test_vector_reset_options_and_bad_input():

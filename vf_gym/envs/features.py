@@ -48,6 +48,7 @@ import numpy as np
 from numba import njit, prange
 
 from .. import kernel as kn
+from .. import kernel_lanes as kl
 from ..aero import shape_from_table
 
 # ------------------------------------------------------------------ layouts
@@ -207,12 +208,11 @@ def _norm(v, lo, hi):
 
 
 @njit(cache=True)
-def step_row(y, fv, par, ctrl, sha, shb, scratch, trace, events, trk, tedges, tcoef, gs, out,
-             obs, widx, olo, ohi):
-    """One control step of one fold (see the module docstring). Returns the kernel status."""
+def row_commands(fv, par, ctrl, sha, shb, tedges, tcoef, gs):
+    """Steps 0–2 of a control step of one fold: commands, their smoothed end
+    values and the coefficients there.  Returns (p_a, p_b, g_a, g_b, s_b)."""
     tau = gs[G_TAU]
     n_steps = int(gs[G_NSTEPS])
-    rec = int(gs[G_REC])
     kind = int(gs[G_SMOOTH])
     span = n_steps * tau
     # 0. commands from the normalised actions, clipped to [-1, 1] here (so
@@ -244,11 +244,17 @@ def step_row(y, fv, par, ctrl, sha, shb, scratch, trace, events, trk, tedges, tc
             shb[i] = sha[i]
     if s_b != s_a:
         _set_tension(fv, par, s_b)
-    # 3. the kernel
-    mode0 = y[kn.IMODE]
-    t0 = y[kn.ITIME]
-    status, nrec, nev = kn.advance(y, fv, sha, shb, p_a, p_b, g_a, g_b, kind, gs[G_TSMOOTH],
-                                   tau, n_steps, rec, trace, events, scratch)
+    return p_a, p_b, g_a, g_b, s_b
+
+
+@njit(cache=True)
+def row_outputs(y, fv, par, ctrl, sha, shb, trace, events, trk, gs, out, obs, widx, olo, ohi,
+                p_b, g_b, s_b, mode0, t0, status, nrec, nev):
+    """Steps 4–7 of a control step of one fold, after the kernel call that
+    started in mode ``mode0`` at time ``t0`` and returned (status, nrec, nev)."""
+    tau = gs[G_TAU]
+    n_steps = int(gs[G_NSTEPS])
+    span = n_steps * tau
     t1 = y[kn.ITIME]
     # 4. events -> tracker
     mode = mode0
@@ -410,17 +416,62 @@ def step_row(y, fv, par, ctrl, sha, shb, scratch, trace, events, trk, tedges, tc
     ctrl[C_SCUR] = s_b
     for i in range(3):
         ctrl[C_PA0 + i] = ctrl[C_A0 + i]
+
+
+@njit(cache=True)
+def step_row(y, fv, par, ctrl, sha, shb, scratch, trace, events, trk, tedges, tcoef, gs, out,
+             obs, widx, olo, ohi):
+    """One control step of one fold (see the module docstring). Returns the kernel status."""
+    p_a, p_b, g_a, g_b, s_b = row_commands(fv, par, ctrl, sha, shb, tedges, tcoef, gs)
+    mode0 = y[kn.IMODE]
+    t0 = y[kn.ITIME]
+    status, nrec, nev = kn.advance(y, fv, sha, shb, p_a, p_b, g_a, g_b, int(gs[G_SMOOTH]), gs[G_TSMOOTH],
+                                   gs[G_TAU], int(gs[G_NSTEPS]), int(gs[G_REC]), trace, events, scratch)
+    row_outputs(y, fv, par, ctrl, sha, shb, trace, events, trk, gs, out, obs, widx, olo, ohi,
+                p_b, g_b, s_b, mode0, t0, status, nrec, nev)
     return status
 
 
 @njit(cache=True, parallel=True)
 def step_batch(Y, FV, PAR, CTRL, SHA, SHB, SCR, TR, EV, TRK, tedges, tcoef, gs, OUT, OBS, widx, olo, ohi,
                active):
-    """:func:`step_row` over the rows with ``active[i]`` in parallel."""
-    for i in prange(Y.shape[0]):
-        if active[i]:
-            step_row(Y[i], FV[i], PAR[i], CTRL[i], SHA[i], SHB[i], SCR[i], TR[i], EV[i], TRK[i],
-                     tedges, tcoef, gs, OUT[i], OBS[i], widx, olo, ohi)
+    """:func:`step_row` over the rows with ``active[i]``, bit for bit, faster.
+
+    Rows go in blocks of :data:`vf_gym.kernel_lanes.W`; the blocks run in
+    parallel and each block's kernel call is :func:`vf_gym.kernel_lanes.advance_lanes`,
+    which integrates the block's folds in SIMD lockstep and returns exactly
+    what :func:`vf_gym.kernel.advance` returns fold by fold.
+    """
+    n = Y.shape[0]
+    tau = gs[G_TAU]
+    n_steps = int(gs[G_NSTEPS])
+    kind = int(gs[G_SMOOTH])
+    stab = np.empty(n_steps)  # s(θ) of every sub-step, once for all rows
+    for k in range(n_steps):
+        stab[k] = kn.smooth_fraction((k + 0.5) * tau, kind, gs[G_TSMOOTH], n_steps * tau)
+    cmd = np.zeros((n, 7))  # p_a, p_b, g_a, g_b, s_b, mode0, t0
+    kout = np.zeros((n, 3), dtype=np.int64)
+    n_blocks = (n + kl.W - 1) // kl.W
+    for b in prange(n_blocks):
+        rows = np.full(kl.W, -1, dtype=np.int64)
+        for j in range(kl.W):
+            i = b * kl.W + j
+            if i < n and active[i]:
+                rows[j] = i
+                p_a, p_b, g_a, g_b, s_b = row_commands(FV[i], PAR[i], CTRL[i], SHA[i], SHB[i], tedges, tcoef, gs)
+                c = cmd[i]
+                c[0], c[1], c[2], c[3], c[4] = p_a, p_b, g_a, g_b, s_b
+                c[5] = Y[i, kn.IMODE]
+                c[6] = Y[i, kn.ITIME]
+        kl.advance_lanes(rows, Y, FV, SHA, SHB, cmd[:, 0], cmd[:, 1], cmd[:, 2], cmd[:, 3], kind,
+                         gs[G_TSMOOTH], tau, n_steps, int(gs[G_REC]), stab, TR, EV, kout)
+        for j in range(kl.W):
+            i = rows[j]
+            if i >= 0:
+                c = cmd[i]
+                row_outputs(Y[i], FV[i], PAR[i], CTRL[i], SHA[i], SHB[i], TR[i], EV[i], TRK[i], gs, OUT[i],
+                            OBS[i], widx, olo, ohi, c[1], c[3], c[4], c[5], c[6], kout[i, 0], kout[i, 1],
+                            kout[i, 2])
 
 
 @njit(cache=True)
