@@ -79,7 +79,7 @@ def bench_single(n_steps: int) -> dict:
     tr = np.empty_like(A["TR"][0])
     ev = np.empty_like(A["EV"][0])
     sc = np.zeros(64)
-    for _ in range(5):
+    for _ in range(9):  # env and kernel passes alternate: load changes touch both
         env.reset(seed=0)
         t = time.perf_counter()
         for a in acts:
@@ -210,7 +210,8 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true", help="fewer steps (for a smoke run)")
     args = ap.parse_args()
-    n_single = 100 if args.quick else 400
+    # inside one episode (250 steps): a reset's pre-roll is not a step
+    n_single = 100 if args.quick else 240
     n_vec = 10 if args.quick else 100
     print(f"NUMBA_NUM_THREADS={os.environ['NUMBA_NUM_THREADS']}, cores={os.cpu_count()}")
     s = bench_single(n_single)

@@ -30,8 +30,11 @@ def contact_point(V1, V2, L, L1, a1, a2):
     """(x_max, y_max): the point of the moving surface nearest the midline (Eq. 19).
 
     y(x) = a(x) + (x − L1) V1 + V2 (Eq. 18); x_max = min{L, max[0, −(V1 + a1)/a2]}.
+    The division is a product with 1/a2 (within an ulp of it): the lane kernel
+    (:mod:`vf_gym.kernel_lanes`) then divides once per sub-step, not once per
+    RK4 stage, and stays bit-identical to the scalar kernel.
     """
-    x = -(V1 + a1) / a2
+    x = -(V1 + a1) * (1.0 / a2)
     if x < 0.0:
         x = 0.0
     elif x > L:
@@ -60,11 +63,13 @@ def contact_forces(F_H, x_max, p_sub, h, L1, l):
 
     The Hertz force acts at x_max; the subglottal pressure acts on [0, x_max]
     with resultant P_sub h x_max at x_max/2.  Both are distributed on the two
-    spring points by the lever rule.
+    spring points by the lever rule (weights times 1/(2l), one division; see
+    :func:`contact_point`).
     """
     fa = p_sub * h * x_max
-    F1 = F_H * (L1 + l - x_max) / (2.0 * l) + fa * (L1 + l - 0.5 * x_max) / (2.0 * l)
-    F2 = F_H * (x_max - L1 + l) / (2.0 * l) + fa * (0.5 * x_max - L1 + l) / (2.0 * l)
+    w = 1.0 / (2.0 * l)
+    F1 = F_H * (L1 + l - x_max) * w + fa * (L1 + l - 0.5 * x_max) * w
+    F2 = F_H * (x_max - L1 + l) * w + fa * (0.5 * x_max - L1 + l) * w
     return F1, F2
 
 

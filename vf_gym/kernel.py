@@ -87,11 +87,11 @@ def open_mass_inverse(fold, sh, out):
     m12 = fold[F_M + 1] - rho * sh[15]
     m21 = fold[F_M + 2] - rho * sh[30]
     m22 = fold[F_M + 3] - rho * sh[31]
-    det = m11 * m22 - m12 * m21
-    out[0] = m22 / det
-    out[1] = -m12 / det
-    out[2] = -m21 / det
-    out[3] = m11 / det
+    inv = 1.0 / (m11 * m22 - m12 * m21)  # one division (the lane kernel's too)
+    out[0] = m22 * inv
+    out[1] = -m12 * inv
+    out[2] = -m21 * inv
+    out[3] = m11 * inv
 
 
 @njit(cache=True, inline="always")

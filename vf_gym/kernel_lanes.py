@@ -134,8 +134,8 @@ def _mass_inverse(L, j, s):
     m12 = _at(L, fb + F_M + 1, j) - rho * _sh(L, 15, j, s)
     m21 = _at(L, fb + F_M + 2, j) - rho * _sh(L, 30, j, s)
     m22 = _at(L, fb + F_M + 3, j) - rho * _sh(L, 31, j, s)
-    det = m11 * m22 - m12 * m21
-    return (m22 / det, -m12 / det, -m21 / det, m11 / det)
+    inv = 1.0 / (m11 * m22 - m12 * m21)
+    return (m22 * inv, -m12 * inv, -m21 * inv, m11 * inv)
 
 
 @njit(cache=True, inline="always")
@@ -179,7 +179,7 @@ def _contact(V1, V2, Z1, Z2, B, K, G, MI, P, H0):
     bz2 = B[2] * Z1 + B[3] * Z2
     kv1 = K[0] * V1 + K[1] * V2
     kv2 = K[2] * V1 + K[3] * V2
-    x = -(V1 + a1) / a2
+    x = -(V1 + a1) * (1.0 / a2)
     x = min(max(x, 0.0), L)
     y = a1 * x + 0.5 * a2 * x * x + (x - L1) * V1 + V2
     delta = y - H0
@@ -189,8 +189,9 @@ def _contact(V1, V2, Z1, Z2, B, K, G, MI, P, H0):
     fh = kH * d * math.sqrt(d) * (1.0 + bH * ddot)
     fh = fh if delta >= 0.0 else -fh
     fa = P * h * x
-    F1 = fh * (L1 + l - x) / (2.0 * l) + fa * (L1 + l - 0.5 * x) / (2.0 * l)
-    F2 = fh * (x - L1 + l) / (2.0 * l) + fa * (0.5 * x - L1 + l) / (2.0 * l)
+    w = 1.0 / (2.0 * l)
+    F1 = fh * (L1 + l - x) * w + fa * (L1 + l - 0.5 * x) * w
+    F2 = fh * (x - L1 + l) * w + fa * (0.5 * x - L1 + l) * w
     r1 = -(bz1 + kv1 + F1)
     r2 = -(bz2 + kv2 + F2)
     return MI[0] * r1 + MI[1] * r2, MI[2] * r1 + MI[3] * r2, fh, delta, x
@@ -258,7 +259,7 @@ def _lockstep_body(L, k, s, tau, mixed, probe):
             A1 = a1o
             A2 = a2o
             FH = 0.0
-            xm = min(max(-(V1 + G[0]) / G[1], 0.0), G[2])
+            xm = min(max(-(V1 + G[0]) * (1.0 / G[1]), 0.0), G[2])
             delta = G[0] * xm + 0.5 * G[1] * xm * xm + (xm - G[3]) * V1 + V2 - H0
         L[R_A1 * W + j] = A1
         L[R_A2 * W + j] = A2
@@ -319,7 +320,7 @@ def _lockstep_body(L, k, s, tau, mixed, probe):
         L[R_NZ1 * W + j] = nZ1
         L[R_NZ2 * W + j] = nZ2
         # kernel._delta at the new state, then the tests of kernel.advance
-        x = min(max(-(nV1 + G[0]) / G[1], 0.0), G[2])
+        x = min(max(-(nV1 + G[0]) * (1.0 / G[1]), 0.0), G[2])
         dn = G[0] * x + 0.5 * G[1] * x * x + (x - G[3]) * nV1 + nV2 - H0
         sw = (dn < 0.0) if m else (dn > 0.0)
         marker = Z2 > 0.0 and nZ2 <= 0.0

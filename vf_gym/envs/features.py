@@ -304,14 +304,11 @@ def row_outputs(y, fv, par, ctrl, sha, shb, trace, events, trk, gs, out, obs, wi
         sv = trace[r, kn.TR_S]
         pv = trace[r, kn.TR_P]
         ssum += sv
-        if sv < smin:
-            smin = sv
-        if sv > smax:
-            smax = sv
-        if pv < pmin:
-            pmin = pv
-        if pv > pmax:
-            pmax = pv
+        # selects, not branches: the extremes are data-dependent and mispredict
+        smin = sv if sv < smin else smin
+        smax = sv if sv > smax else smax
+        pmin = pv if pv < pmin else pmin
+        pmax = pv if pv > pmax else pmax
     if nrec > 0:
         out[O_SAMP] = smax - smin
         out[O_SMEAN] = ssum / nrec
