@@ -47,9 +47,9 @@ FOLDS = (("in-distribution", {}), ("f1 −3 %", {"f1": 100.0, "ratio": 1.05, "tu
 
 
 #: run folders of the shipped policies (see the commands in agents/README.md)
-RUNS = {"vf_gym/HoldPitch-v0": "runs/ppo_HoldPitch-v0_s0_1M",
-        "vf_gym/HoldPitchRandomFold-v0": "runs/repro_HoldPitchRandomFold-v0_s0",
-        "vf_gym/HoldPitchTension-v0": "runs/repro_HoldPitchTension-v0_s0"}
+RUNS = {"vf_gym/HoldPitch-v0": "runs/v2_HoldPitch-v0_s0",
+        "vf_gym/HoldPitchRandomFold-v0": "runs/v2_HoldPitchRandomFold-v0_s0",
+        "vf_gym/HoldPitchTension-v0": "runs/v2_HoldPitchTension-v0_s0"}
 
 
 def short(env_id: str) -> str:

@@ -14,6 +14,7 @@ from gymnasium.utils.env_checker import check_env as gym_check_env
 
 import vf_gym  # noqa: F401
 from vf_gym.envs import ENV_IDS, MAX_EPISODE_STEPS, HoldPitchVectorEnv
+from vf_gym.envs import features as ft
 from vf_gym.envs._batch import TERMINATION_REASONS
 
 IDS = list(ENV_IDS)
@@ -254,6 +255,23 @@ def test_phonates_after_reset_and_info():
     obs, r, *_ , info = env.step(np.zeros(2, dtype=np.float32))
     terms = sum(info[k] for k in info if k.startswith("reward_"))
     assert r == pytest.approx(terms)
+
+
+def test_info_impact_stress_is_eq34_of_the_contact_force():
+    """info["sigma_max_pa"] = contact.impact_stress (Eq. 34) of the recent cycles' largest
+    Hertz force, for every variant (the mid action closes the glottis: impacts)."""
+    from vf_gym.contact import impact_stress
+
+    for env_id in IDS:
+        env = gym.make(env_id)
+        env.reset(seed=1)
+        for _ in range(5):
+            *_, info = env.step(np.zeros(n_act(env_id), dtype=np.float32))
+        b = env.unwrapped._b
+        assert info["contact_fraction"] > 0.0
+        expected = impact_stress(b.folds[0], float(b.a["OUT"][0, ft.O_FHMAX]))
+        assert expected > 100.0
+        assert info["sigma_max_pa"] == pytest.approx(expected, rel=1e-12)
 
 
 def test_extreme_action_terminates_with_reason():

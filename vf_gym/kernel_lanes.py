@@ -4,20 +4,24 @@
 RK4 sub-steps and gives, fold by fold, exactly the numbers of
 :func:`vf_gym.kernel.advance` (bit for bit: tests/test_kernel_lanes.py), but
 the common work of a sub-step runs as one loop over the W folds that LLVM
-compiles to SIMD instructions (AVX2: 4 folds per instruction), about 2.5x
-less time per fold-sub-step than the scalar kernel (benchmarks/bench_kernel.py).
+compiles to SIMD instructions (AVX2: 4 folds per instruction): about half the
+time per fold of the scalar kernel on one thread (benchmarks/bench_kernel.py).
 
 How the result stays bit-identical:
 
-* the vector loop evaluates Eq. 27 in *both* force laws (open, Eqs. 11–13;
-  contact, Eq. 21) with the very operations of :func:`vf_gym.kernel.accel`,
-  in the same order, and selects each fold's mode; IEEE arithmetic is
-  lane-wise exact, there is no fast-math and no FMA contraction;
+* the vector loop evaluates Eq. 27 with the very operations of
+  :func:`vf_gym.kernel.accel`, in the same order: in *both* force laws
+  (open, Eqs. 11–13; contact, Eq. 21), selecting each fold's mode, or in
+  the open law alone when no live fold is in contact.  IEEE arithmetic is
+  lane-wise exact; there is no fast-math and no FMA contraction.  (The
+  contact law multiplies by 1/a2 and 1/(2l) in both kernels, so that here
+  the reciprocals are computed once per sub-step instead of once per stage.)
 * everything a fold does rarely — a located switch (closing, opening), a
-  cycle marker, a trace row, a fatal status — is left to a scalar pass over
-  the W folds after each sub-step, which calls the scalar kernel's own
-  functions (:func:`vf_gym.kernel._switching_step`,
-  :func:`vf_gym.kernel._cycle_marker`) with the fold's own arrays.
+  cycle marker, a failure — is flagged by the vector loop and finished in a
+  scalar pass that calls the scalar kernel's own functions
+  (:func:`vf_gym.kernel._switching_step`, :func:`vf_gym.kernel._cycle_marker`)
+  with the fold's own arrays.  Trace rows are written by the vector loop
+  into the workspace and copied out per fold at the end of the call.
 
 Why one flat workspace: LLVM vectorises the loop only if it can prove that
 its stores do not alias its loads.  All per-fold inputs, intermediate values
@@ -25,8 +29,8 @@ and outputs live in one float64 vector ``L`` at ``L[row * W + j]`` (fold j)
 with W a compile-time constant, so every access is a constant offset from one
 base pointer and no runtime alias checks are needed.  ``error_model="numpy"``
 removes numba's division-by-zero branches, which would also stop the
-vectoriser (a zero divisor cannot occur on a live fold; a dead fold's lane
-computes on a benign copy and is never read).
+vectoriser (a zero divisor cannot occur on a live fold; an unused or dead
+fold's lane computes on a copy that is never read).
 """
 
 from __future__ import annotations

@@ -380,10 +380,10 @@ class FoldBatch:
             r = geo.apex_radius
             # sigma = 3F/(2 pi R^2), R = (0.75 r (1 - nu^2) F / E)^(1/3)
             k = 0.75 * r * (1.0 - c.mu_H ** 2) / c.E
-            sig_c = 3.0 / (2.0 * math.pi * k ** (2.0 / 3.0))
+            par[ft.P_SIGC] = 3.0 / (2.0 * math.pi * k ** (2.0 / 3.0))
             if len(self.fold_cache) > 256:
                 self.fold_cache.clear()
-            self.fold_cache[key] = (fold, fv, par, sig_c)
+            self.fold_cache[key] = (fold, fv, par)
         return self.fold_cache[key]
 
     def reset_rows(self, rows, rngs, options_list) -> None:
@@ -416,9 +416,8 @@ class FoldBatch:
             s0 = 1.0
             if cfg.tension:
                 s0 = _num("options['tension']", opts.get("tension", 1.0), *cfg.tension_range)
-            fold, fv, par, sig_c = self._fold_rows(f1, f2)
+            fold, fv, par = self._fold_rows(f1, f2)
             self.folds[i] = fold
-            A["PAR"][i, ft.P_SIGC] = sig_c
             A["FV"][i] = fv
             A["PAR"][i] = par
             A["PAR"][i, ft.P_TARGET] = target

@@ -3,9 +3,11 @@
 Everything the environments compute per control step happens in
 :func:`step_row`, a plain ``@njit`` function over float64 rows, so that
 
-* the single env (:func:`step_row` on its one row) and the native vector env
-  (:func:`step_batch`, ``prange`` over the same function) give bit-identical
-  trajectories;
+* the single env (:func:`step_first`: :func:`step_row` on its one row) and
+  the native vector env (:func:`step_batch`: the same command and output
+  stages, the kernel in SIMD lockstep blocks of :mod:`vf_gym.kernel_lanes`,
+  which reproduces :func:`vf_gym.kernel.advance` bit for bit) give
+  bit-identical trajectories;
 * Python runs once per control step, never once per sub-step;
 * nothing is a jitclass, so the environments pickle.
 

@@ -2,9 +2,11 @@
 
 Registered as the ``vector_entry_point`` of every HoldPitch id, so
 ``gymnasium.make_vec("vf_gym/HoldPitch-v0", num_envs=N)`` builds it.  The
-rows are stepped by :func:`vf_gym.envs.features.step_batch` (``prange`` over
-the folds, parallel over cores).  Row i is seeded like a single env reset
-with ``seed + i``, and every per-row operation is the same code as in
+rows are stepped by :func:`vf_gym.envs.features.step_batch`: blocks of eight
+folds in parallel over cores, each block integrated in SIMD lockstep by
+:func:`vf_gym.kernel_lanes.advance_lanes`, which returns the scalar kernel's
+numbers bit for bit.  Row i is seeded like a single env reset with
+``seed + i``, and every other per-row operation is the same code as in
 :class:`~vf_gym.envs.hold_pitch.HoldPitchEnv`, so trajectories equal those
 of N single envs (wrapped in ``TimeLimit``) under the same seeds and actions.
 
