@@ -121,22 +121,27 @@ def bench_single(n_steps: int) -> dict:
             "steps_per_s": 1.0 / best_env}
 
 
-def time_passes(runs: dict, acts, repeats: int) -> dict:
+def time_passes(runs: dict, acts, repeats: int, chunk: int = 10) -> dict:
     """Best time of ``repeats`` passes over ``acts`` for each named (step, reset) pair.
 
-    The passes are interleaved (one of each per round), so a change of the
-    machine's load during the run touches every contender alike; the minimum
-    is the least disturbed pass."""
+    The contenders take turns every ``chunk`` steps within a pass, so a change
+    of the machine's load (other jobs share it) touches every contender alike;
+    of the passes, the fastest (least disturbed) counts."""
     best = {name: np.inf for name in runs}
     for _ in range(repeats):
-        for name, (step_fn, reset_fn) in runs.items():
+        total = dict.fromkeys(runs, 0.0)
+        for step_fn, reset_fn in runs.values():
             reset_fn()
             for a in acts[:3]:
                 step_fn(a)
-            t = time.perf_counter()
-            for a in acts:
-                step_fn(a)
-            best[name] = min(best[name], time.perf_counter() - t)
+        for k0 in range(0, len(acts), chunk):
+            for name, (step_fn, _) in runs.items():
+                t = time.perf_counter()
+                for a in acts[k0:k0 + chunk]:
+                    step_fn(a)
+                total[name] += time.perf_counter() - t
+        for name in runs:
+            best[name] = min(best[name], total[name])
     return best
 
 
@@ -212,7 +217,7 @@ def main() -> None:
     args = ap.parse_args()
     # inside one episode (250 steps): a reset's pre-roll is not a step
     n_single = 100 if args.quick else 240
-    n_vec = 10 if args.quick else 100
+    n_vec = 10 if args.quick else 200
     print(f"NUMBA_NUM_THREADS={os.environ['NUMBA_NUM_THREADS']}, cores={os.cpu_count()}")
     s = bench_single(n_single)
     print(f"single env: {s['env_step_us']:.1f} us/step ({s['steps_per_s']:.0f} steps/s, "

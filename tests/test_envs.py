@@ -77,8 +77,8 @@ def test_make_vec_is_native():
 
 @pytest.mark.parametrize("env_id", IDS)
 def test_vector_equals_single(env_id):
-    """make_vec's native env = n single envs, bit for bit.  n = 11 gives two
-    lockstep blocks of the lane kernel (vf_gym.kernel_lanes.W = 8), one of them
+    """make_vec's native env = n single envs, bit for bit.  n = 11 gives three
+    lockstep blocks of the lane kernel (vf_gym.kernel_lanes.W = 4), the last
     part-filled, and autoreset rows leave lanes idle."""
     n, steps, horizon = 11, 16, 6
     rng = np.random.default_rng(3)

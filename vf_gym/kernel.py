@@ -35,7 +35,7 @@ ramp (s = θ/Δt) or a first-order lag, s = (1 − e^{−θ/T})/(1 − e^{−Δt
 the shape coefficients follow s linearly between their exact values at g_a
 and g_b.  Parameters are evaluated at each sub-step's midpoint.
 
-:mod:`vf_gym.kernel_lanes` runs :func:`advance` over eight folds at once in
+:mod:`vf_gym.kernel_lanes` runs :func:`advance` over four folds at once in
 SIMD lockstep, with these very numbers (bit for bit); the vector env uses it.
 """
 

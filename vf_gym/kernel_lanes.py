@@ -87,8 +87,12 @@ from .kernel import (
     F_xp,
 )
 
-#: folds per lockstep block (a compile-time constant of the vector loop)
-W = 8
+#: folds per lockstep block (a compile-time constant of the vector loop): one
+#: AVX2 vector.  Measured against 8 (benchmarks/bench_kernel.py, one thread):
+#: 2.2-2.5x the scalar kernel against 1.7-2.0x; fewer lanes per block are more
+#: often all open (the cheaper loop), and N folds make more blocks to share
+#: among threads.
+W = 4
 
 # ---- rows of the flat workspace (fold j of row r at L[r * W + j])
 (R_V1, R_V2, R_Z1, R_Z2, R_MODE,  # state (committed by the vector loop unless flagged)

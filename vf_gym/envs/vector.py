@@ -2,7 +2,7 @@
 
 Registered as the ``vector_entry_point`` of every HoldPitch id, so
 ``gymnasium.make_vec("vf_gym/HoldPitch-v0", num_envs=N)`` builds it.  The
-rows are stepped by :func:`vf_gym.envs.features.step_batch`: blocks of eight
+rows are stepped by :func:`vf_gym.envs.features.step_batch`: blocks of four
 folds in parallel over cores, each block integrated in SIMD lockstep by
 :func:`vf_gym.kernel_lanes.advance_lanes`, which returns the scalar kernel's
 numbers bit for bit.  Row i is seeded like a single env reset with
