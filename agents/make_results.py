@@ -14,7 +14,10 @@ For each env with a shipped policy (``agents/pretrained/ppo_<env>.zip``):
    whose tension scales both frequencies, only the ratio is new);
 3. target schedule: a new target every 50 steps (1 s), settling time to
    ±20 cents and transient non-regular time;
-4. ``--tables checkpoints`` (not in the default run): the protocol on the
+4. ``records`` (in the default run): ``agents/pretrained/ppo_<env>.json`` of
+   each shipped policy, from its run folder (``RUNS``: configuration, wall
+   time) and the records of 1–3;
+5. ``--tables checkpoints`` (not in the default run): the protocol on the
    training checkpoints (every 100k steps) of the run folders that made the
    shipped policies (``RUNS``; made by the commands in agents/README.md,
    not shipped), a learning curve on the deterministic protocol.
@@ -81,7 +84,7 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--episodes", type=int, default=100)
     p.add_argument("--out", default=str(REPO / "agents" / "results"))
-    p.add_argument("--tables", default="protocol,generalisation,schedule")
+    p.add_argument("--tables", default="protocol,generalisation,schedule,records")
     a = p.parse_args(argv)
     import torch
 
@@ -168,7 +171,61 @@ def main(argv: list[str] | None = None) -> int:
                      f"({rows[n][e]['frac_within_20_cents']:.3f})" if e in rows[n] else "" for e in es]
             print(f"| {n // 1000}k | " + " | ".join(cells) + " |")
         print()
+    if "records" in tables:
+        for e in envs:
+            write_record(e, out)
     return 0
+
+
+#: how the shipped policies were trained (the machine is shared, so steps/s are lower bounds)
+MACHINE = ("2 shared cores (other engineers' jobs running), torch 1 thread, numba 2 threads, one native "
+           "vector env of 16 rows in the training process")
+
+
+def write_record(env_id: str, out: Path) -> None:
+    """``agents/pretrained/ppo_<env>.json`` from the run folder (``RUNS``) and the records in ``out``."""
+    name = f"ppo_{short(env_id)}"
+    run_dir = REPO / RUNS[env_id]
+    if not (run_dir / "summary.json").is_file():
+        print(f"  (no run folder {RUNS[env_id]}: {name}.json left as it is)", file=sys.stderr)
+        return
+    cfg = json.loads((run_dir / "config.json").read_text())
+    summary = json.loads((run_dir / "summary.json").read_text())
+
+    def rec(table: str) -> dict:
+        return json.loads((out / f"{table}__{short(env_id)}__{name}.json").read_text())
+
+    proto = rec("protocol")
+    keys = ("median_abs_cents", "p90_abs_cents", "frac_within_20_cents", "frac_nonregular", "frac_silent",
+            "mean_sigma_max_pa", "episodes")
+    gen = {}
+    for fname, kw in FOLDS[1:]:
+        tag = (fname.replace(" ", "").replace("/", "").replace("%", "pc").replace("−", "m").replace("+", "p")
+               .replace("=", ""))
+        r = rec("generalisation_" + tag)
+        gen[tag] = {**{k: r["metrics"][k] for k in keys}, "terminations": r["terminations"], "fold": kw}
+    d = {
+        "policy": f"agents/pretrained/{name}.zip",
+        "env": env_id,
+        "seed": cfg["config"]["seed"],
+        "train_command": cfg["command"],  # as run (train_ppo.py records it)
+        "config": cfg["config"],
+        "training": {**summary, "machine": MACHINE, "date": time.strftime("%Y-%m-%d", time.gmtime(
+            (run_dir / "summary.json").stat().st_mtime))},
+        "files": {"normalisation": f"{name}.vecnormalize.json (read by agents/evaluate.py) and "
+                                   f"{name}.vecnormalize.pkl (SB3 VecNormalize.save)",
+                  "training_curve": f"{name}.progress.csv"},
+        "eval_command": f"python agents/evaluate.py --env {env_id} --policy agents/pretrained/{name}.zip "
+                        f"--episodes 100 --json",
+        "eval_output": {k: proto["metrics"][k] for k in keys},
+        "eval_terminations": proto["terminations"],
+        "per_target": proto["per_target"],
+        "generalisation": gen,
+        "schedule_every_50": rec("schedule")["metrics"],
+        "results_command": "python agents/make_results.py --tables protocol,generalisation,schedule,records",
+    }
+    (PRE / f"{name}.json").write_text(json.dumps(d, indent=2) + "\n")
+    print(f"  wrote {PRE / f'{name}.json'}", file=sys.stderr)
 
 
 if __name__ == "__main__":
