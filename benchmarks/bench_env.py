@@ -15,6 +15,13 @@ Run:  NUMBA_NUM_THREADS=2 .venv/bin/python benchmarks/bench_env.py [--quick]
 Actions are a fixed pseudo-random sequence in the phonating part of the box.
 Targets: (1) ratio <= 1.3; (2) at N = 64 >= 1.7x faster per fold than the
 loop of single envs and >= 5x faster than SyncVectorEnv (on 2 cores).
+
+Method: every pass starts from the same reset and replays the same actions,
+so chunk k of 10 steps is the same work in every pass.  The contenders take
+turns chunk by chunk, and each chunk counts with its fastest time over the
+passes (9 for the single env, 5 for the vector envs).  The machine is shared
+with other jobs, which only ever add time; the second core is the first to
+suffer, so a loaded machine lowers the native vector env's ratios most.
 """
 
 from __future__ import annotations
@@ -70,51 +77,52 @@ def bench_single(n_steps: int) -> dict:
         rec.append((y0, sha, A["SHA"][0].copy(), pa, A["OUT"][0, ft.O_PB], ga, A["OUT"][0, ft.O_GB]))
         if term or trunc:
             env.reset(seed=0)
-    best_env = np.inf
-    best_k = np.inf
-    best_kb = np.inf
-    best_ks = np.inf
     table = u._b.table
     fv = A["FV"][0].copy()
     tr = np.empty_like(A["TR"][0])
     ev = np.empty_like(A["EV"][0])
     sc = np.zeros(64)
-    for _ in range(9):  # env and kernel passes alternate: load changes touch both
+    out = np.zeros((1, 3), dtype=np.int64)
+    TR, EV, SC, FV = tr[None].copy(), ev[None].copy(), sc[None].copy(), fv[None].copy()
+    # arguments of the batch entry point prebuilt outside the timed loop
+    args = [(r[1][None], r[2][None], np.array([r[3]]), np.array([r[4]]), np.array([r[5]]),
+             np.array([r[6]]), float(r[6]), np.empty(48)) for r in rec]
+    chunk = 10
+    n_chunks = (n_steps + chunk - 1) // chunk
+    best = {k: np.full(n_chunks, np.inf) for k in ("env", "kernel", "batch", "shape")}
+    prev = numba.get_num_threads()
+    numba.set_num_threads(1)  # kernel.advance_batch on one row: no worker threads (the env is serial anyway)
+    # per chunk of 10 steps the four contenders take turns, and each chunk counts
+    # with its fastest time over 9 passes (the machine is shared: load only adds time)
+    for _ in range(9):
         env.reset(seed=0)
-        t = time.perf_counter()
-        for a in acts:
-            _, _, term, trunc, _ = env.step(a)
-            if term or trunc:
-                env.reset(seed=0)
-        best_env = min(best_env, (time.perf_counter() - t) / n_steps)
         ys = [r[0].copy() for r in rec]
-        t = time.perf_counter()
-        for y, (_, sa, sb, pa, pb, ga, gb) in zip(ys, rec):
-            kn.advance(y, fv, sa, sb, pa, pb, ga, gb, kn.SMOOTH_LAG, cfg.t_smooth, cfg.tau,
-                       cfg.n_steps, cfg.rec_every, tr, ev, sc)
-        best_k = min(best_k, (time.perf_counter() - t) / n_steps)
-        # the same calls through the kernel's own batch entry point at N = 1
-        # (arguments prebuilt outside the timed loop)
-        out = np.zeros((1, 3), dtype=np.int64)
-        TR, EV, SC, FV = tr[None].copy(), ev[None].copy(), sc[None].copy(), fv[None].copy()
-        args = [(r[1][None], r[2][None], np.array([r[3]]), np.array([r[4]]), np.array([r[5]]),
-                 np.array([r[6]]), float(r[6]), np.empty(48)) for r in rec]
-        prev = numba.get_num_threads()
-        numba.set_num_threads(1)  # one row: no worker threads
-        for with_shape in (False, True):
-            ys = [r[0].copy()[None] for r in rec]
+        yb = [r[0].copy()[None] for r in rec]
+        ysh = [r[0].copy()[None] for r in rec]
+        for c in range(n_chunks):
+            sl = slice(c * chunk, (c + 1) * chunk)
             t = time.perf_counter()
-            for y, (sa, sb, pa, pb, ga, gb, g, shb) in zip(ys, args):
-                if with_shape:  # the aerodynamic coefficients at the new gap (the env's table)
-                    shape_from_table(table.edges, table.coef, g, shb)
-                kn.advance_batch(y, FV, sa, sb, pa, pb, ga, gb, kn.SMOOTH_LAG, cfg.t_smooth, cfg.tau,
-                                 cfg.n_steps, cfg.rec_every, TR, EV, SC, out)
-            dt = (time.perf_counter() - t) / n_steps
-            if with_shape:
-                best_ks = min(best_ks, dt)
-            else:
-                best_kb = min(best_kb, dt)
-        numba.set_num_threads(prev)
+            for a in acts[sl]:
+                _, _, term, trunc, _ = env.step(a)
+                if term or trunc:
+                    env.reset(seed=0)
+            best["env"][c] = min(best["env"][c], time.perf_counter() - t)
+            t = time.perf_counter()
+            for y, (_, sa, sb, pa, pb, ga, gb) in zip(ys[sl], rec[sl]):
+                kn.advance(y, fv, sa, sb, pa, pb, ga, gb, kn.SMOOTH_LAG, cfg.t_smooth, cfg.tau,
+                           cfg.n_steps, cfg.rec_every, tr, ev, sc)
+            best["kernel"][c] = min(best["kernel"][c], time.perf_counter() - t)
+            for key, ylist in (("batch", yb), ("shape", ysh)):
+                t = time.perf_counter()
+                for y, (sa, sb, pa, pb, ga, gb, g, shb) in zip(ylist[sl], args[sl]):
+                    if key == "shape":  # the aerodynamic coefficients at the new gap (the env's table)
+                        shape_from_table(table.edges, table.coef, g, shb)
+                    kn.advance_batch(y, FV, sa, sb, pa, pb, ga, gb, kn.SMOOTH_LAG, cfg.t_smooth, cfg.tau,
+                                     cfg.n_steps, cfg.rec_every, TR, EV, SC, out)
+                best[key][c] = min(best[key][c], time.perf_counter() - t)
+    numba.set_num_threads(prev)
+    best_env, best_k, best_kb, best_ks = (float(best[k].sum()) / n_steps
+                                          for k in ("env", "kernel", "batch", "shape"))
     return {"env_step_us": best_env * 1e6, "kernel_us": best_k * 1e6, "ratio": best_env / best_k,
             "kernel_batch_us": best_kb * 1e6, "ratio_batch": best_env / best_kb,
             "kernel_shape_us": best_ks * 1e6, "ratio_shape": best_env / best_ks,
@@ -122,27 +130,27 @@ def bench_single(n_steps: int) -> dict:
 
 
 def time_passes(runs: dict, acts, repeats: int, chunk: int = 10) -> dict:
-    """Best time of ``repeats`` passes over ``acts`` for each named (step, reset) pair.
+    """Time of a pass over ``acts`` for each named (step, reset) pair, robust to the machine's load.
 
-    The contenders take turns every ``chunk`` steps within a pass, so a change
-    of the machine's load (other jobs share it) touches every contender alike;
-    of the passes, the fastest (least disturbed) counts."""
-    best = {name: np.inf for name in runs}
+    Every pass starts from the same reset, so chunk k of ``chunk`` steps is the
+    same work in every pass.  The contenders take turns every chunk (a change
+    of load touches them alike), and each chunk counts with its fastest time
+    over ``repeats`` passes (the least disturbed one: other jobs share the
+    machine and only ever add time); the pass time is the sum over chunks."""
+    n_chunks = (len(acts) + chunk - 1) // chunk
+    best = {name: np.full(n_chunks, np.inf) for name in runs}
     for _ in range(repeats):
-        total = dict.fromkeys(runs, 0.0)
         for step_fn, reset_fn in runs.values():
             reset_fn()
             for a in acts[:3]:
                 step_fn(a)
-        for k0 in range(0, len(acts), chunk):
+        for c in range(n_chunks):
             for name, (step_fn, _) in runs.items():
                 t = time.perf_counter()
-                for a in acts[k0:k0 + chunk]:
+                for a in acts[c * chunk:(c + 1) * chunk]:
                     step_fn(a)
-                total[name] += time.perf_counter() - t
-        for name in runs:
-            best[name] = min(best[name], total[name])
-    return best
+                best[name][c] = min(best[name][c], time.perf_counter() - t)
+    return {name: float(b.sum()) for name, b in best.items()}
 
 
 def time_loop(step_fn, reset_fn, acts, repeats: int = 3) -> float:
@@ -155,6 +163,8 @@ def bench_vector(ns, n_steps: int, repeats: int) -> list[dict]:
         acts = actions(n_steps, n)
         venv = gym.make_vec(ENV_ID, num_envs=n)
         assert type(venv.unwrapped).__name__ == "HoldPitchVectorEnv"
+        # the same with the thread count fixed at 2 (no ThreadChooser probes)
+        venv2 = gym.make_vec(ENV_ID, num_envs=n, num_threads=2)
         singles = [gym.make(ENV_ID) for _ in range(n)]
 
         def loop_step(a, singles=singles):
@@ -169,6 +179,7 @@ def bench_vector(ns, n_steps: int, repeats: int) -> list[dict]:
 
         sync = gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="sync")
         t = time_passes({"native": (venv.step, lambda v=venv: v.reset(seed=0)),
+                         "native2": (venv2.step, lambda v=venv2: v.reset(seed=0)),
                          "loop": (loop_step, loop_reset),
                          "sync": (sync.step, lambda s=sync: s.reset(seed=0))}, acts, repeats)
         t_vec, t_loop, t_sync = t["native"], t["loop"], t["sync"]
@@ -176,8 +187,10 @@ def bench_vector(ns, n_steps: int, repeats: int) -> list[dict]:
         rows.append({"N": n, "native_us_per_fold": per(t_vec), "loop_us_per_fold": per(t_loop),
                      "sync_us_per_fold": per(t_sync), "speedup_vs_loop": t_loop / t_vec,
                      "speedup_vs_sync": t_sync / t_vec,
+                     "native2_us_per_fold": per(t["native2"]), "speedup2_vs_sync": t_sync / t["native2"],
                      "native_fold_steps_per_s": n * n_steps / t_vec})
         venv.close()
+        venv2.close()
         sync.close()
     return rows
 
@@ -233,7 +246,8 @@ def main() -> None:
         print(f"N={r['N']:4d}: native {r['native_us_per_fold']:7.1f} us/fold-step "
               f"({r['native_fold_steps_per_s']:.0f} fold-steps/s), loop {r['loop_us_per_fold']:7.1f}, "
               f"sync {r['sync_us_per_fold']:7.1f}; speed-up vs loop {r['speedup_vs_loop']:.2f}x, "
-              f"vs sync {r['speedup_vs_sync']:.2f}x")
+              f"vs sync {r['speedup_vs_sync']:.2f}x; with num_threads=2: {r['native2_us_per_fold']:.1f} us, "
+              f"vs sync {r['speedup2_vs_sync']:.2f}x")
     imp, first = bench_cold()
     print(f"cold start (warm numba cache): import {imp:.2f} s, make+reset+first step {first:.2f} s")
 

@@ -68,7 +68,7 @@ def test_tension_matches_structure(s):
     from vf_gym.simulate import fold_vector
 
     b = FoldBatch(Config(tension=True), 1)
-    fold, fv, par, _ = b._fold_rows(100.0, 105.0)
+    fold, fv, par = b._fold_rows(100.0, 105.0)
     fv = fv.copy()
     ft._set_tension(fv, par, s)
     ref = fold_vector(fold, v1_max=1.5, stiffness_scale=s)

@@ -237,7 +237,7 @@ class ThreadChooser:
     0.1-0.6 ms serial), so the faster setting is kept, by an exponential
     moving average of the time per call; the other one is probed again after
     ``interval`` calls (32, × 4 up to 4096 while it keeps losing), or at
-    once when the current setting's average exceeds 1.5x the other's last
+    once when the current setting's average exceeds 2x the other's last
     measurement.
     """
 
@@ -258,8 +258,8 @@ class ThreadChooser:
                 return key
         other = 1 - self.current
         # probe the other setting every `interval` calls, or at once when the
-        # current one has become slower than the other's last measurement
-        if self.calls % self.interval == 0 or self.ema[self.current] > 1.5 * self.ema[other]:
+        # current one has become twice as slow as the other's last measurement
+        if self.calls % self.interval == 0 or self.ema[self.current] > 2.0 * self.ema[other]:
             self.probing = True
             return other
         self.probing = False
@@ -470,8 +470,10 @@ class FoldBatch:
         else:
             threads = self.num_threads
         t0 = time.perf_counter()
-        if threads is not None:
-            prev = numba.get_num_threads()
+        prev = numba.get_num_threads()
+        if threads is not None and min(threads, numba.config.NUMBA_NUM_THREADS) != prev:
+            # a changed thread count costs the next parallel region a team
+            # resize, so it is only set when it differs
             numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
             try:
                 ft.step_batch(*args)
