@@ -221,8 +221,11 @@ def inlet_velocity(P, H0, aL, rho):
 
 @njit(cache=True)
 def _switching_step(A1, A2, V1, V2, Z1, Z2, mode, tau, t, fold, sh, mo, U0, P, H0, aux,
-                    events, nev, status):
+                    events, nev, status, fV1, fV2, fZ1, fZ2):
     """Finish a sub-step in which δ = y_max − H0 changed sign (a closing or an opening).
+
+    (fV1, fV2, fZ1, fZ2) is the caller's full RK4 step in the old mode, which
+    the first pass would otherwise recompute.
 
     The instant θ is found by Illinois regula falsi on δ(RK4(y, θ)) to 1e-13 τ,
     recorded as an event, and the rest of the step is taken with the other
@@ -233,8 +236,11 @@ def _switching_step(A1, A2, V1, V2, Z1, Z2, mode, tau, t, fold, sh, mo, U0, P, H
     remaining = tau
     switches = 0
     while True:
-        nV1, nV2, nZ1, nZ2 = rk4_call(A1, A2, cV1, cV2, cZ1, cZ2, mode, remaining,
-                                      fold, sh, mo, U0, P, H0, aux)
+        if switches == 0:
+            nV1, nV2, nZ1, nZ2 = fV1, fV2, fZ1, fZ2
+        else:
+            nV1, nV2, nZ1, nZ2 = rk4_call(A1, A2, cV1, cV2, cZ1, cZ2, mode, remaining,
+                                          fold, sh, mo, U0, P, H0, aux)
         dn = _delta(nV1, nV2, fold, H0)
         if not ((mode == 0 and dn > 0.0) or (mode == 1 and dn < 0.0)):
             break
@@ -382,7 +388,7 @@ def advance(y, fold, shape_a, shape_b, p_a, p_b, g_a, g_b, smooth_kind, t_smooth
         if (mode == 0 and dn > 0.0) or (mode == 1 and dn < 0.0):
             nV1, nV2, nZ1, nZ2, mode, nev, status = _switching_step(
                 A1, A2, V1, V2, Z1, Z2, mode, tau, t, fold, sh, mo, U0, P, H0, aux,
-                events, nev, status)
+                events, nev, status, nV1, nV2, nZ1, nZ2)
             if status & FATAL:
                 break
         if Z2 > 0.0 and nZ2 <= 0.0:

@@ -393,7 +393,8 @@ def _finish(L, j, i, k, s, tau, t0, FV, EV, sh, mo, aux, status, nev):
     H0 = _at(L, R_H0, j)
     if _at(L, R_SWITCH, j) > 0.5:
         nV1, nV2, nZ1, nZ2, mode, ne, st = kn._switching_step(
-            A1, A2, V1, V2, Z1, Z2, mode, tau, t, fold, sh, mo, U0, P, H0, aux, events, nev[j], status[j])
+            A1, A2, V1, V2, Z1, Z2, mode, tau, t, fold, sh, mo, U0, P, H0, aux, events, nev[j], status[j],
+            nV1, nV2, nZ1, nZ2)
         nev[j] = ne
         status[j] = st
         if st & FATAL:

@@ -322,6 +322,7 @@ class FoldBatch:
         self.obs_lo, self.obs_hi = lo, hi
         self.a = ft.empty_rows(n, self.n_rec, self.n_ev, len(lo))
         self.gs = cfg.global_settings()
+        self.stab = ft.smooth_table(self.gs)
         self.table = _shape_table(cfg.fold, *cfg.gap_range)
         self.active = np.zeros(n, dtype=np.bool_)
         self.active_one = np.ones(1, dtype=np.bool_)
@@ -463,7 +464,7 @@ class FoldBatch:
             if active[0]:
                 ft.step_first(*args)
             return
-        args += (active,)
+        args += (active, self.stab)
         if self.num_threads == "auto":
             key = self._auto.choose()
             threads = self._auto.threads(key)
@@ -583,7 +584,8 @@ class FoldBatch:
             for bit, name in reversed(list(TERMINATION_REASONS.items())):
                 reason[(fatal & bit) != 0] = name
         d = {
-            **{key: O[col] * f for key, col, f in _PLAIN_INFO},
+            # rows of the fresh copy O, scaled only where the unit changes
+            **{key: (O[col] * f if f != 1.0 else O[col]) for key, col, f in _PLAIN_INFO},
             "target_hz": self.a["PAR"][:, ft.P_TARGET].copy(),
             "f1_hz": self.a["PAR"][:, ft.P_F1].copy(),
             "f2_hz": self.a["PAR"][:, ft.P_F2].copy(),

@@ -433,21 +433,19 @@ def step_row(y, fv, par, ctrl, sha, shb, scratch, trace, events, trk, tedges, tc
 
 @njit(cache=True, parallel=True)
 def step_batch(Y, FV, PAR, CTRL, SHA, SHB, SCR, TR, EV, TRK, tedges, tcoef, gs, OUT, OBS, widx, olo, ohi,
-               active):
+               active, stab):
     """:func:`step_row` over the rows with ``active[i]``, bit for bit, faster.
 
     Rows go in blocks of :data:`vf_gym.kernel_lanes.W`; the blocks run in
     parallel and each block's kernel call is :func:`vf_gym.kernel_lanes.advance_lanes`,
     which integrates the block's folds in SIMD lockstep and returns exactly
-    what :func:`vf_gym.kernel.advance` returns fold by fold.
+    what :func:`vf_gym.kernel.advance` returns fold by fold.  ``stab`` is
+    :func:`smooth_table` of ``gs`` (the smoothing fraction of every sub-step).
     """
     n = Y.shape[0]
     tau = gs[G_TAU]
     n_steps = int(gs[G_NSTEPS])
     kind = int(gs[G_SMOOTH])
-    stab = np.empty(n_steps)  # s(θ) of every sub-step, once for all rows
-    for k in range(n_steps):
-        stab[k] = kn.smooth_fraction((k + 0.5) * tau, kind, gs[G_TSMOOTH], n_steps * tau)
     cmd = np.zeros((n, 7))  # p_a, p_b, g_a, g_b, s_b, mode0, t0
     kout = np.zeros((n, 3), dtype=np.int64)
     n_blocks = (n + kl.W - 1) // kl.W
@@ -471,6 +469,18 @@ def step_batch(Y, FV, PAR, CTRL, SHA, SHB, SCR, TR, EV, TRK, tedges, tcoef, gs, 
                 row_outputs(Y[i], FV[i], PAR[i], CTRL[i], SHA[i], SHB[i], TR[i], EV[i], TRK[i], gs, OUT[i],
                             OBS[i], widx, olo, ohi, c[1], c[3], c[4], c[5], c[6], kout[i, 0], kout[i, 1],
                             kout[i, 2])
+
+
+@njit(cache=True)
+def smooth_table(gs):
+    """s(θ) at every sub-step's midpoint (kernel.smooth_fraction): the same for every
+    row and every control step, so computed once per environment."""
+    tau = gs[G_TAU]
+    n_steps = int(gs[G_NSTEPS])
+    stab = np.empty(n_steps)
+    for k in range(n_steps):
+        stab[k] = kn.smooth_fraction((k + 0.5) * tau, int(gs[G_SMOOTH]), gs[G_TSMOOTH], n_steps * tau)
+    return stab
 
 
 @njit(cache=True)
