@@ -32,13 +32,15 @@ OBS_MODES = ("features", "waveform")
 
 #: Default target band relative to f1.  Measured with the core model over the
 #: default action box (``benchmarks/measure_target_band.py``, docs/envs.md):
-#: regular F0 spans [0.932, 1.080] f1 at 100/105 Hz, and [0.84..0.93, 1.065..1.092] f1
+#: regular F0 spans [0.932, 1.080] f1 at 100/105 Hz, and [0.84..0.97, 1.065..1.092] f1
 #: at the corners f1 = 90/130 Hz, f2/f1 = 1.03/1.08 of the randomised range
-#: (plus a high-frequency branch at f1 = 90 Hz that targets avoid); the
-#: band keeps a margin inside the intersection.
+#: (plus a high-frequency branch at f1 = 90 Hz that targets avoid).  The
+#: band was chosen with a margin inside the intersection as first measured
+#: (lowest corner 0.926); since the contact law's last-bit change the corner
+#: 130 Hz, f2/f1 = 1.08 starts at 0.966 (docs/envs.md, "Measured ranges").
 TARGET_BAND_REL = (0.95, 1.06)
 #: with the tension action the band is (0.95 s_lo, 1.05 s_hi) f1: regular F0
-#: spans 73.6 Hz at tension 0.8 to 253.4 Hz at tension 2.4 for f1 = 100 Hz,
+#: spans 75.0 Hz at tension 0.8 to 253.4 Hz at tension 2.4 for f1 = 100 Hz,
 #: so the default tension range (0.8, 2.4) gives 76-252 Hz
 TENSION_BAND_REL = (0.95, 1.05)
 
