@@ -11,6 +11,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env as gym_check_env
+from numba.core.errors import NumbaPerformanceWarning
 
 import vf_gym  # noqa: F401
 from vf_gym.envs import ENV_IDS, MAX_EPISODE_STEPS, HoldPitchVectorEnv
@@ -37,12 +38,23 @@ def rollout(env, actions, seed):
 
 
 # ------------------------------------------------------------------ checkers
+class _every_warning_an_error(warnings.catch_warnings):
+    """Every warning raises, except the one notice vf_gym.kernel filters on import:
+    numba's "parallel=True but no transformation" for kernel.advance, which a
+    cold numba cache emits while compiling during the first step."""
+
+    def __enter__(self):
+        super().__enter__()
+        warnings.simplefilter("error")
+        warnings.filterwarnings("ignore", message=r"\s*The keyword argument 'parallel=True' was specified "
+                                r"but no transformation", category=NumbaPerformanceWarning)
+
+
 @pytest.mark.parametrize("env_id", IDS)
 @pytest.mark.parametrize("render_mode", [None, "rgb_array"])
 def test_gymnasium_check_env(env_id, render_mode):
     env = gym.make(env_id, render_mode=render_mode)
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
+    with _every_warning_an_error():
         gym_check_env(env.unwrapped)
     env.close()
 
@@ -51,8 +63,7 @@ def test_gymnasium_check_env(env_id, render_mode):
 def test_sb3_check_env(env_id):
     from stable_baselines3.common.env_checker import check_env
 
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
+    with _every_warning_an_error():
         check_env(gym.make(env_id), warn=True)
 
 
