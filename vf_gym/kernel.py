@@ -311,6 +311,29 @@ def _cycle_marker(Z2a, A2a, nV1, nV2, nZ1, nZ2, mode, tau, t, fold, sh, mo, U0, 
     return t + 0.5 * (lo + hi) * tau
 
 
+@njit(cache=True)
+def record_cycle(events, nev, status, tm, smax, fhmax):
+    """Write the cycle-marker event (tm, EV_CYCLE, max S, max F_H) and keep the
+    events in time order (a switch located later in the same sub-step was
+    written first).  Returns (events recorded, status)."""
+    if nev >= events.shape[0]:
+        return nev, status | ST_EVENTS_FULL
+    ev = events[nev]
+    ev[0] = tm
+    ev[1] = EV_CYCLE
+    ev[2] = smax
+    ev[3] = fhmax
+    nev += 1
+    j = nev - 1
+    while j > 0 and events[j - 1, 0] > events[j, 0]:
+        for c in range(NEVENT):
+            tmp = events[j - 1, c]
+            events[j - 1, c] = events[j, c]
+            events[j, c] = tmp
+        j -= 1
+    return nev, status
+
+
 warnings.filterwarnings(
     "ignore", message=r"\s*The keyword argument 'parallel=True' was specified but no transformation",
     category=NumbaPerformanceWarning)
@@ -394,24 +417,7 @@ def advance(y, fold, shape_a, shape_b, p_a, p_b, g_a, g_b, smooth_kind, t_smooth
         if Z2 > 0.0 and nZ2 <= 0.0:
             tm = _cycle_marker(Z2, A2, nV1, nV2, nZ1, nZ2, mode, tau, t, fold, sh, mo,
                                U0, P, H0, aux)
-            if nev < events.shape[0]:
-                ev = events[nev]
-                ev[0] = tm
-                ev[1] = EV_CYCLE
-                ev[2] = smax
-                ev[3] = fhmax
-                nev += 1
-                # a switch located later in the same sub-step was written
-                # first: keep the events in time order
-                j = nev - 1
-                while j > 0 and events[j - 1, 0] > events[j, 0]:
-                    for c in range(NEVENT):
-                        tmp = events[j - 1, c]
-                        events[j - 1, c] = events[j, c]
-                        events[j, c] = tmp
-                    j -= 1
-            else:
-                status |= ST_EVENTS_FULL
+            nev, status = record_cycle(events, nev, status, tm, smax, fhmax)
             smax = 0.0
             fhmax = 0.0
         if not (math.isfinite(nV1) and math.isfinite(nV2) and math.isfinite(nZ1)

@@ -42,7 +42,6 @@ from numba import njit
 
 from . import kernel as kn
 from .kernel import (
-    EV_CYCLE,
     F_B,
     F_K,
     F_L,
@@ -58,11 +57,9 @@ from .kernel import (
     IV2,
     IZ1,
     IZ2,
-    NEVENT,
     NF,
     NTRACE,
     SMOOTH_HOLD,
-    ST_EVENTS_FULL,
     ST_NONFINITE,
     ST_V1_BOUND,
     TR_FH,
@@ -401,25 +398,8 @@ def _finish(L, j, i, k, s, tau, t0, FV, EV, sh, mo, aux, status, nev):
             return False, t
     if Z2 > 0.0 and nZ2 <= 0.0:
         tm = kn._cycle_marker(Z2, A2, nV1, nV2, nZ1, nZ2, mode, tau, t, fold, sh, mo, U0, P, H0, aux)
-        ne = nev[j]
-        if ne < events.shape[0]:
-            ev = events[ne]
-            ev[0] = tm
-            ev[1] = EV_CYCLE
-            ev[2] = _at(L, R_SMAX, j)
-            ev[3] = _at(L, R_FHMAX, j)
-            ne += 1
-            nev[j] = ne
-            # a switch located later in the same sub-step was written first
-            q = ne - 1
-            while q > 0 and events[q - 1, 0] > events[q, 0]:
-                for c in range(NEVENT):
-                    tmp = events[q - 1, c]
-                    events[q - 1, c] = events[q, c]
-                    events[q, c] = tmp
-                q -= 1
-        else:
-            status[j] |= ST_EVENTS_FULL
+        nev[j], status[j] = kn.record_cycle(events, nev[j], status[j], tm, _at(L, R_SMAX, j),
+                                            _at(L, R_FHMAX, j))
         L[R_SMAX * W + j] = 0.0
         L[R_FHMAX * W + j] = 0.0
     if not (math.isfinite(nV1) and math.isfinite(nV2) and math.isfinite(nZ1) and math.isfinite(nZ2)):
