@@ -57,7 +57,6 @@ TERMINATION_REASONS = {kn.ST_NONFINITE: "nonfinite", kn.ST_V1_BOUND: "v1_bound",
                        kn.ST_SLIDING: "sliding_contact"}
 
 
-
 @lru_cache(maxsize=16)
 def _shape_table(fold: FoldParams, g_lo: float, g_hi: float) -> ShapeTable:
     """The env's table of the aerodynamic shape coefficients over its gap range.
@@ -66,6 +65,7 @@ def _shape_table(fold: FoldParams, g_lo: float, g_hi: float) -> ShapeTable:
     folds of one env share it; cached because a vector env of N rows and N
     single envs would otherwise each build the same one (≈ 1 ms)."""
     return shape_table(fold, g_lo, g_hi)
+
 
 def _check(name: str, ok: bool, value, valid: str) -> None:
     if not ok:
