@@ -1,4 +1,4 @@
-"""Packaging metadata: SPDX license, one version, the shipped policies declared as package data.
+"""Packaging metadata: SPDX license, one version, the shipped policies and task data declared as package data.
 
 The install itself (a wheel in a fresh venv) is ``tests/test_wheel.py`` (``make wheel-check``).
 """
@@ -45,6 +45,15 @@ def test_every_shipped_policy_file_is_package_data():
     assert any(f.endswith(".zip") for f in files)
     missing = [f for f in files if not any(fnmatch.fnmatch(f, g) for g in globs)]
     assert not missing, f"in vf_gym/agents/pretrained/ but not declared as package data: {missing}"
+
+
+def test_every_task_data_file_is_package_data():
+    globs = PYPROJECT["tool"]["setuptools"]["package-data"]["vf_gym"]
+    data = REPO / "vf_gym" / "envs" / "tasks" / "data"
+    files = [p.relative_to(REPO / "vf_gym").as_posix() for p in data.iterdir() if p.is_file()]
+    assert "envs/tasks/data/voice_map.json" in files
+    missing = [f for f in files if not any(fnmatch.fnmatch(f, g) for g in globs)]
+    assert not missing, f"in vf_gym/envs/tasks/data/ but not declared as package data: {missing}"
 
 
 def test_dev_extra_can_build_a_wheel():
