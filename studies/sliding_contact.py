@@ -338,7 +338,7 @@ def env_step(env, action, replica: dict | None = None):
         status, nrec, nev = advance_py(*common, **replica)
     env_step_core.finish_step(
         y, A["FV"][0], A["PAR"][0], A["CTRL"][0], A["SHA"][0], A["SHB"][0], A["TR"][0], A["EV"][0],
-        A["TRK"][0], gs, A["REC"][0], A["OBS"][0], b.wave_idx, b.obs_lo, b.obs_hi,
+        A["TRK"][0], gs, A["REC"][0], A["OBS"][0], b.wave_idx, b.obs_lo, b.obs_hi, b.fidx,
         p_b, g_b, s_b, mode0, t0, status, nrec, nev,
     )  # fmt: skip
     obs = b.observations([u.np_random], [0])[0]

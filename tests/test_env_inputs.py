@@ -116,7 +116,8 @@ def test_gap_option_names_its_unit():
 def test_human_render_without_a_display_fails_at_once(monkeypatch):
     monkeypatch.delenv("DISPLAY", raising=False)
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
-    from vf_gym.envs.hold_pitch import HoldPitchEnv, display_available
+    from vf_gym.envs.tasks.hold_pitch import HoldPitchEnv
+    from vf_gym.envs.voice import display_available
 
     assert not display_available()
     with pytest.raises(ValueError, match="display"):

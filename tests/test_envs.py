@@ -15,7 +15,7 @@ from gymnasium.utils.env_checker import check_env as gym_check_env
 from numba.core.errors import NumbaPerformanceWarning
 
 import vf_gym  # noqa: F401
-from vf_gym.envs import ENV_IDS, MAX_EPISODE_STEPS, HoldPitchVectorEnv
+from vf_gym.envs import ENV_IDS, MAX_EPISODE_STEPS, TASKS, HoldPitchVectorEnv
 from vf_gym.envs.batch import TERMINATION_REASONS
 from vf_gym.envs.layout import RECORD
 
@@ -75,8 +75,11 @@ def test_sb3_check_env(env_id):
 def test_registration():
     for env_id in IDS:
         spec = gym.spec(env_id)
-        assert spec.max_episode_steps == MAX_EPISODE_STEPS
-        assert spec.vector_entry_point == "vf_gym.envs.vector:HoldPitchVectorEnv"
+        task = TASKS[spec.kwargs["task"]]
+        assert env_id in task.ids and spec.max_episode_steps == task.max_episode_steps
+        assert spec.vector_entry_point == "vf_gym.envs.vector:VoiceVectorEnv"
+        assert spec.entry_point == task.entry_point
+    assert gym.spec("vf_gym/HoldPitch-v0").max_episode_steps == MAX_EPISODE_STEPS
     env = gym.make("vf_gym/HoldPitch-v0")
     assert env.metadata["render_fps"] == pytest.approx(50.0)
     assert gym.make("vf_gym/HoldPitch-v0", control_dt=0.01).metadata["render_fps"] == pytest.approx(100.0)
@@ -476,8 +479,8 @@ def test_last_area_trace_and_tuning_in_info():
 
 # ------------------------------------------------------------------ layout of the code
 def test_observation_table_quotes_the_bounds():
-    """The docstring's observation table has one row per feature (in order) plus the tension row,
-    and its Min and Max are observations.FEATURE_LOW / FEATURE_HIGH / TENSION_BOUNDS."""
+    """The docstring's observation table has one row per feature of the task (in order) plus the
+    tension row, and its Min and Max are the registered bounds of those features."""
     import re
 
     from vf_gym.envs import HoldPitchEnv
@@ -485,8 +488,10 @@ def test_observation_table_quotes_the_bounds():
 
     doc = HoldPitchEnv.__doc__.split("## Observation Space")[1].split("##")[0]
     rows = re.findall(r"^\s*\| (\d+) \|.*\| (\S+) \| (\S+) \|\s*$", doc, flags=re.M)
-    low = list(ob.FEATURE_LOW) + [ob.TENSION_BOUNDS[0]]
-    high = list(ob.FEATURE_HIGH) + [ob.TENSION_BOUNDS[1]]
+    names = TASKS["hold_pitch"].features(tension=True)
+    assert names[-1] == "tension"
+    assert tuple(float(b[0]) for b in ob.bounds(("tension",), 0)) == ob.TENSION_BOUNDS
+    low, high = (list(b) for b in ob.bounds(names, 0))
     assert [int(r[0]) for r in rows] == list(range(len(low)))
     assert [float(r[1]) for r in rows] == low
     assert [float(r[2]) for r in rows] == high
@@ -511,9 +516,12 @@ def test_every_reward_term_has_its_weight_and_info_key():
     for k, name in enumerate(rewards.NAMES):
         assert "w_" + name in fields
         assert env.unwrapped._b.settings[SETTINGS_WEIGHTS + k] == getattr(env.unwrapped.cfg, "w_" + name)
-    assert sorted(k for k in info if k.startswith("reward_")) == sorted("reward_" + n for n in rewards.NAMES)
+    task = TASKS["hold_pitch"]
+    assert sorted(k for k in info if k.startswith("reward_")) == sorted("reward_" + n for n in task.rewards)
     assert info["reward_loudness"] < 0.0 and info["reward_air"] == pytest.approx(-0.25 * info["q_lps"])
-    assert r == pytest.approx(sum(info["reward_" + n] for n in rewards.NAMES))
+    # the terms HoldPitch does not name weigh 0 there, so the reward is the sum of its own
+    assert all(getattr(env.unwrapped.cfg, "w_" + n) == 0.0 for n in rewards.NAMES if n not in task.rewards)
+    assert r == pytest.approx(sum(info["reward_" + n] for n in task.rewards))
 
 
 def test_config_is_frozen_and_derives_its_values():

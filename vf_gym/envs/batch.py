@@ -44,7 +44,8 @@ TERMINATION_REASONS = {
     kn.ST_SLIDING: "sliding_contact",
 }
 
-#: info keys read straight off the step record: (key, record column, factor to the key's unit)
+#: info keys read straight off the step record: (key, record column, factor to the key's unit); then
+#: ``reward_<term>`` for the task's terms (:meth:`FoldBatch.info_columns`)
 PLAIN_INFO = (
     ("f0_hz", R.f0, 1.0),
     ("pitch_error_st", R.pitch_error, 1.0),
@@ -56,9 +57,9 @@ PLAIN_INFO = (
     ("area_amplitude_mm2", R.area_amplitude, 1e6),
     ("contact_fraction", R.contact_fraction, 1.0),
     ("sigma_max_pa", R.sigma_max, 1.0),
-) + tuple(("reward_" + name, RECORD_TERMS + k, 1.0) for k, name in enumerate(rewards.NAMES))
-
-#: the reset options
+    ("mfdr_lps2", R.mfdr, 1e3),
+    ("mfdr_target_lps2", R.mfdr_target, 1e3),
+)
 
 
 @lru_cache(maxsize=16)
@@ -98,10 +99,23 @@ class FoldBatch:
         self.drift = np.zeros(n)
         self.delay: list[deque] = [deque() for _ in range(n)]
         n_wave = cfg.n_wave if cfg.obs_mode == "waveform" else 0
-        self.measured = ob.measured(cfg.tension, n_wave)
+        self.task = cfg.task_spec
+        #: the observed features' indices into the feature registry (the step core's ``fidx``)
+        self.fidx = ob.indices(cfg.features)
+        self.measured = ob.measured(cfg.features, n_wave)
+        self.info_cols = PLAIN_INFO + tuple(
+            ("reward_" + name, RECORD_TERMS + rewards.NAMES.index(name), 1.0) for name in self.task.rewards
+        )
+        #: per-row target F0 of every control step (a moving target only): column j for step j
+        self.target_f0 = np.zeros((n, self.task.max_episode_steps + 2)) if self.task.moving_target else None
         self.wave_idx = np.linspace(0, self.n_rec - 2, cfg.n_wave).round().astype(np.int64)
         self.fold_cache: dict[tuple[float, float], tuple] = {}
-        self.plain_actions = not (cfg.action_delay or cfg.pressure_drift > 0.0 or cfg.target_schedule_every)
+        self.plain_actions = not (
+            cfg.action_delay
+            or cfg.pressure_drift > 0.0
+            or cfg.target_schedule_every
+            or self.task.moving_target
+        )
         self._views()
 
     def _views(self) -> None:
@@ -165,10 +179,21 @@ class FoldBatch:
                     f2 = f1 * cfg.f2 / cfg.f1
             if "f2" in opts:
                 f2 = number("options['f2']", opts["f2"], f1, 2000.0, lo_open=True)
-            band = cfg.target_band(f1)
-            target = float(np.exp(rng.uniform(math.log(band[0]), math.log(band[1]))))
+            targets = self.task.draw_targets(rng, cfg, f1, f2)
+            f0 = np.atleast_1d(np.asarray(targets.f0, dtype=float))
+            mfdr_target = targets.mfdr
             if "target" in opts:
-                target = number("options['target']", opts["target"], 10.0, 5000.0)
+                f0 = np.array([number("options['target']", opts["target"], 10.0, 5000.0)])
+            if "mfdr_target" in opts:
+                mfdr_target = number("options['mfdr_target']", opts["mfdr_target"], 0.0, 1e3)
+            target = float(f0[0])
+            target_next = target
+            if self.target_f0 is not None:
+                width = self.target_f0.shape[1]
+                row = self.target_f0[i]
+                row[: min(len(f0), width)] = f0[:width]
+                row[len(f0) :] = f0[-1]
+                target_next = float(row[1])
             p0 = opts.get("p_lungs", cfg.init_p_lungs)
             g0 = opts.get("gap", cfg.init_gap)
             s0 = 1.0
@@ -179,6 +204,8 @@ class FoldBatch:
             A["FV"][i] = fv
             A["PAR"][i] = par
             A["PAR"][i, P.target] = target
+            A["PAR"][i, P.target_next] = target_next
+            A["PAR"][i, P.mfdr_target] = mfdr_target
             A["Y"][i] = kn.new_state(0.1e-3, 0.1e-3, fold.l)
             shape_from_table(self.table.edges, self.table.coef, g0, A["SHA"][i])
             A["SHB"][i] = A["SHA"][i]
@@ -235,6 +262,7 @@ class FoldBatch:
             self.wave_idx,
             self.obs_lo,
             self.obs_hi,
+            self.fidx,
         )
         if self.n == 1:  # serial entry point: no worker threads, no thread-count switch
             if active[0]:
@@ -323,6 +351,12 @@ class FoldBatch:
             for i in rows:
                 self.drift[i] = self.drift[i] * k + sd * rngs[i].standard_normal()
                 ctrl[i, C.pressure_drift] = self.drift[i]
+        if self.target_f0 is not None:  # the moving target of each row's next step
+            self.steps[rows] += 1
+            last = self.target_f0.shape[1] - 1
+            j = np.minimum(self.steps[rows], last)
+            self.a["PAR"][rows, P.target] = self.target_f0[rows, j]
+            self.a["PAR"][rows, P.target_next] = self.target_f0[rows, np.minimum(j + 1, last)]
         if cfg.target_schedule_every:
             for i in rows:
                 self.steps[i] += 1
@@ -380,7 +414,7 @@ class FoldBatch:
                 if fatal & bit:
                     reason = name
                     break
-        d = {key: rec[col] * f for key, col, f in PLAIN_INFO}
+        d = {key: rec[col] * f for key, col, f in self.info_cols}
         d["target_hz"] = par[P.target]
         d["f1_hz"] = par[P.f1]
         d["f2_hz"] = par[P.f2]
@@ -401,7 +435,7 @@ class FoldBatch:
                 reason[(fatal & bit) != 0] = name
         d = {
             # rows of the fresh copy, scaled only where the unit changes
-            **{key: (rec[col] * f if f != 1.0 else rec[col]) for key, col, f in PLAIN_INFO},
+            **{key: (rec[col] * f if f != 1.0 else rec[col]) for key, col, f in self.info_cols},
             "target_hz": self.a["PAR"][:, P.target].copy(),
             "f1_hz": self.a["PAR"][:, P.f1].copy(),
             "f2_hz": self.a["PAR"][:, P.f2].copy(),

@@ -1,7 +1,8 @@
 """The environments' configuration: a frozen dataclass of the constructor arguments, validated once.
 
-Every field is a keyword argument of :class:`~vf_gym.envs.hold_pitch.HoldPitchEnv`
-(whose docstring is the user documentation); a bad value raises a one-line
+Every field is a keyword argument of the envs (:class:`~vf_gym.envs.tasks.hold_pitch.HoldPitchEnv`'s
+docstring is the user documentation; the other tasks' env docstrings add theirs), and
+:meth:`Config.of` applies a task's defaults under the user's arguments; a bad value raises a one-line
 ``ValueError`` naming the argument, the value and the valid range.  Derived
 values (``n_steps``, ``n_act``, ``n_pre``, the settings row, the reward
 weights, the spaces) are properties and methods, never stored attributes.
@@ -19,6 +20,7 @@ from vf_gym.core import kernel as kn
 from vf_gym.envs import observations as ob
 from vf_gym.envs import rewards
 from vf_gym.envs.layout import N_CYCLES, SETTINGS
+from vf_gym.envs.tasks.base import Task, get_task
 from vf_gym.model.params import FoldParams, check_range
 
 #: smoothing names and the kernel's codes
@@ -75,8 +77,10 @@ def pair(name: str, value, lo: float, hi: float) -> tuple[float, float]:
 
 @dataclass(frozen=True)
 class Config:
-    """Validated constructor arguments (documented in :class:`~vf_gym.envs.hold_pitch.HoldPitchEnv`)."""
+    """Validated constructor arguments (documented in :class:`~vf_gym.envs.tasks.hold_pitch.HoldPitchEnv`)."""
 
+    task: str = "hold_pitch"
+    """the task (:data:`vf_gym.envs.tasks.TASKS`): target process, observation, reward terms"""
     control_dt: float = 0.02
     """control step [s]; a whole multiple of ``tau``"""
     tau: float = 50e-6
@@ -147,6 +151,12 @@ class Config:
     """target area amplitude [m^2] of the loudness term; None: no loudness term"""
     w_loudness: float = 0.5
     """weight of the loudness term (:func:`vf_gym.envs.rewards.loudness`)"""
+    w_mfdr: float = 0.0
+    """weight of the MFDR term (:func:`vf_gym.envs.rewards.mfdr`)"""
+    sigma_threshold: float = 3000.0
+    """impact stress sigma_max above which the safety term applies [Pa]"""
+    w_safety: float = 0.0
+    """weight of the safety term (:func:`vf_gym.envs.rewards.safety`)"""
     w_fail: float = 500.0
     """penalty on termination"""
     irr_threshold: float = 0.12
@@ -156,9 +166,23 @@ class Config:
     fold: FoldParams = field(default_factory=FoldParams)
     """the fold (its tuning is replaced by f1, f2)"""
 
+    @classmethod
+    def of(cls, **kwargs) -> Config:
+        """The config of ``kwargs`` over the defaults of its task (``kwargs["task"]``, default
+        "hold_pitch"); an unknown argument raises ValueError naming it."""
+        task = get_task(kwargs.get("task", "hold_pitch"))
+        unknown = sorted(set(kwargs) - set(cls.__dataclass_fields__))
+        if unknown:
+            raise ValueError(
+                f"unknown argument(s) {unknown}; the arguments are the fields of vf_gym.envs.Config"
+            )
+        return cls(**{**task.defaults, **kwargs})
+
     def __post_init__(self) -> None:
         def put(name, value):
             object.__setattr__(self, name, value)
+
+        get_task(self.task)
 
         put("control_dt", number("control_dt", self.control_dt, 1e-3, 1.0))
         put("tau", number("tau", self.tau, 1e-6, 1e-4))
@@ -182,6 +206,12 @@ class Config:
             put("target_range", pair("target_range", self.target_range, 10.0, 5000.0))
         every = number("target_schedule_every", self.target_schedule_every, 0, 1e9, integer=True)
         put("target_schedule_every", int(every))
+        check(
+            "target_schedule_every",
+            not (self.target_schedule_every and self.task_spec.moving_target),
+            self.target_schedule_every,
+            f"0 for the task {self.task!r}, whose target moves by itself",
+        )
         check("obs_mode", self.obs_mode in OBS_MODES, self.obs_mode, f"one of {OBS_MODES}")
         put("n_wave", int(number("n_wave", self.n_wave, 2, 4096, integer=True)))
         put("obs_noise", number("obs_noise", self.obs_noise, 0.0, 10.0))
@@ -199,6 +229,7 @@ class Config:
                 put(f.name, number(f.name, getattr(self, f.name), 0.0, 1e6))
         if self.loudness_target is not None:
             put("loudness_target", number("loudness_target", self.loudness_target, 0.0, 1e-3, lo_open=True))
+        put("sigma_threshold", number("sigma_threshold", self.sigma_threshold, 1.0, 1e7))
         put("irr_threshold", number("irr_threshold", self.irr_threshold, 0.0, 10.0, lo_open=True))
         put("n_irr", int(number("n_irr", self.n_irr, 3, N_CYCLES, integer=True)))
         check("fold", isinstance(self.fold, FoldParams), self.fold, "a vf_gym.FoldParams")
@@ -242,6 +273,7 @@ class Config:
             "s_hi": self.tension_range[1],
             "tension": 1.0 if self.tension else 0.0,
             "n_wave": self.n_wave if self.obs_mode == "waveform" else 0,
+            "sigma_threshold": self.sigma_threshold,
         }
         assert tuple(values) == SETTINGS._fields
         return np.array([float(v) for v in values.values()] + list(self.reward_weights()))
@@ -261,9 +293,24 @@ class Config:
             )
         return TARGET_BAND_REL[0] * f1, TARGET_BAND_REL[1] * f1
 
+    @property
+    def task_spec(self) -> Task:
+        """The registered :class:`~vf_gym.envs.tasks.Task` of ``task``."""
+        return get_task(self.task)
+
+    @property
+    def features(self) -> tuple[str, ...]:
+        """The observed features, in order (the task's, and ``tension`` with the tension action)."""
+        return self.task_spec.features(self.tension)
+
+    @property
+    def n_wave_obs(self) -> int:
+        """Waveform samples per signal in the observation (0 in the "features" mode)."""
+        return self.n_wave if self.obs_mode == "waveform" else 0
+
     def obs_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """Lower and upper bounds of the observation (:mod:`vf_gym.envs.observations`)."""
-        return ob.bounds(self.tension, self.n_wave if self.obs_mode == "waveform" else 0)
+        return ob.bounds(self.features, self.n_wave_obs)
 
     def spaces(self) -> tuple[spaces.Box, spaces.Box]:
         """(action space, observation space)."""

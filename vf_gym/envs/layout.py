@@ -84,7 +84,9 @@ PARAMS = layout(
         "f2",
         "df1",
         "df2",
-        "target",  # target F0 [Hz]
+        "target",  # target F0 [Hz] of this control step
+        "target_next",  # target F0 [Hz] of the next control step (= target for a constant target)
+        "mfdr_target",  # target MFDR [m^3/s^2]; 0: none
         "sigma_factor",  # sigma_max = sigma_factor F_H^(1/3) (Eq. 34) [Pa N^-1/3]
     ),
 )
@@ -134,12 +136,15 @@ SETTINGS = layout(
         "s_hi",
         "tension",  # 1 with the tension action
         "n_wave",  # waveform samples per signal in the observation (0: none)
+        "sigma_threshold",  # impact stress above which the safety reward applies [Pa]
     ),
 )
 
 #: the step record (one per row per step), from which observation, reward and
 #: info are taken; the reward terms follow it, one column each, in the order of
-#: :data:`vf_gym.envs.rewards.TERMS` (column ``len(RECORD) + k`` for term k)
+#: :data:`vf_gym.envs.rewards.TERMS` (column ``len(RECORD) + k`` for term k), and
+#: then every observation feature, in the order of
+#: :data:`vf_gym.envs.observations.FEATURE_NAMES` (from ``observations.RECORD_FEATURES``)
 RECORD = layout(
     "Record",
     (
@@ -165,6 +170,9 @@ RECORD = layout(
         "gap",  # smoothed half-gap there [m]
         "tension",  # tension there
         "target",  # the target F0 [Hz]
+        "target_next",  # the next step's target F0 [Hz]
+        "mfdr",  # max. flow declination rate over the step, quasi-steady U = S sqrt(2 P / rho) [m^3/s^2]
+        "mfdr_target",  # the target MFDR [m^3/s^2]; 0: none
         "v1",  # V1 at the step's end
         "action_change",  # sum of the squared changes of the normalised action components
         "reward",  # the sum of the reward terms

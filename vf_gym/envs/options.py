@@ -1,4 +1,4 @@
-"""``reset(options=...)`` of the HoldPitch family: the keys, their units, and one row's options out of a
+"""``reset(options=...)`` of every env: the keys, their units, and one row's options out of a
 vector env's.
 
 A single env takes ``options`` as a dict of scalars.  The vector env takes the same dict, in which each
@@ -23,6 +23,7 @@ RESET_OPTIONS: dict[str, tuple[str, str]] = {
     "p_lungs": ("Pa", "the initial lung pressure"),
     "gap": ("m", "the initial glottal half-gap"),
     "tension": ("x natural frequencies", "the initial tension (tension=True only)"),
+    "mfdr_target": ("m^3/s^2", "the target maximum flow declination rate"),
 }
 
 

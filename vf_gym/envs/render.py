@@ -73,7 +73,7 @@ def draw_frame(
 
 def check_display() -> None:
     """Refuse ``render_mode="human"`` where no window can open (no display, or matplotlib missing)."""
-    from vf_gym.envs.hold_pitch import display_available
+    from vf_gym.envs.voice import display_available
 
     try:
         import matplotlib

@@ -74,6 +74,24 @@ def loudness(rec, st, w):
     return 0.0
 
 
+@reward_term
+def mfdr(rec, st, w):
+    """−w × min(|log2(MFDR / MFDR target)|, 2); −2w when not phonating; −0 without an MFDR target."""
+    target = rec[RECORD.mfdr_target]
+    e = 0.0
+    if target > 0.0:
+        e = min(abs(math.log2(max(rec[RECORD.mfdr], 1e-12) / target)), 2.0)
+        if rec[RECORD.phonating] < 0.5:
+            e = 2.0
+    return -w * e
+
+
+@reward_term
+def safety(rec, st, w):
+    """−w × min(max(σ_max / σ_threshold − 1, 0), 4): the impact stress above the tissue-safety threshold."""
+    return -w * min(max(rec[RECORD.sigma_max] / st[SETTINGS.sigma_threshold] - 1.0, 0.0), 4.0)
+
+
 # ------------------------------------------------------------------ derived from the registry
 #: term names, in order (weight ``w_<name>``, info key ``reward_<name>``)
 NAMES = tuple(f.py_func.__name__ for f in TERMS)

@@ -26,17 +26,18 @@ from stable_baselines3.common.vec_env.base_vec_env import VecEnv
 
 from vf_gym.envs.batch import FoldBatch
 from vf_gym.envs.config import Config
-from vf_gym.envs.hold_pitch import check_action
 from vf_gym.envs.layout import RECORD
+from vf_gym.envs.tasks.base import VECTOR_ENTRY_POINT
+from vf_gym.envs.voice import check_action
 
 
 class HoldPitchSB3VecEnv(VecEnv):
-    """N HoldPitch folds as an SB3 ``VecEnv``.
+    """N folds on one task as an SB3 ``VecEnv``.
 
-    ``env_id`` is a registered HoldPitch id (its registered kwargs and
+    ``env_id`` is a registered vf_gym id (its registered kwargs and
     ``max_episode_steps`` are used; ``max_episode_steps`` may be overridden);
     further keyword arguments are those of
-    :class:`~vf_gym.envs.hold_pitch.HoldPitchEnv`.
+    :class:`~vf_gym.envs.voice.VoiceEnv` (the fields of :class:`~vf_gym.envs.config.Config`).
     """
 
     def __init__(
@@ -52,8 +53,8 @@ class HoldPitchSB3VecEnv(VecEnv):
             spec = gym.spec(env_id)
         except gym.error.Error as e:
             raise ValueError(f"env_id = {env_id!r} is not a registered id: {e}") from None
-        if spec.entry_point != "vf_gym.envs.hold_pitch:HoldPitchEnv":
-            raise ValueError(f"env_id = {env_id!r} is not a HoldPitch environment")
+        if spec.vector_entry_point != VECTOR_ENTRY_POINT:
+            raise ValueError(f"env_id = {env_id!r} is not a vf_gym environment")
         kw = dict(spec.kwargs)
         kw.update(kwargs)
         kw.pop("render_mode", None)
@@ -64,10 +65,7 @@ class HoldPitchSB3VecEnv(VecEnv):
             raise ValueError(
                 f"max_episode_steps = {max_episode_steps!r} is invalid; expected an integer >= 1"
             )
-        try:
-            self.cfg = Config(**kw)
-        except TypeError as e:
-            raise ValueError(f"bad argument: {e}") from None
+        self.cfg = Config.of(**kw)
         act, obs = self.cfg.spaces()
         self.render_mode = None
         super().__init__(int(num_envs), obs, act)

@@ -48,12 +48,11 @@ from vf_gym.envs.layout import (
     N_SHAPE,
     PARAMS,
     RECORD,
-    RECORD_TERMS,
     SETTINGS,
     TRACKER,
     TRACKER_WIDTH,
 )
-from vf_gym.envs.observations import observe
+from vf_gym.envs.observations import N_FEATURES, RECORD_FEATURES, observe
 from vf_gym.sim.regimes import IRREGULAR, REGULAR, REST
 
 C, P, R, S = CONTROL, PARAMS, RECORD, SETTINGS
@@ -72,6 +71,8 @@ def record_step(y, fv, par, ctrl, trace, events, trk, st, rec, p_b, g_b, s_b, mo
     ssum = 0.0
     pmin = 1e300
     pmax = -1e300
+    dmin = 0.0  # the steepest fall of S between two trace samples [m^2]
+    sprev = trace[0, kn.TR_S] if nrec > 0 else 0.0
     for r in range(nrec):
         sv = trace[r, kn.TR_S]
         pv = trace[r, kn.TR_P]
@@ -81,6 +82,9 @@ def record_step(y, fv, par, ctrl, trace, events, trk, st, rec, p_b, g_b, s_b, mo
         smax = sv if sv > smax else smax
         pmin = pv if pv < pmin else pmin
         pmax = pv if pv > pmax else pmax
+        ds = sv - sprev
+        dmin = ds if ds < dmin else dmin
+        sprev = sv
     if nrec > 0:
         rec[R.area_amplitude] = smax - smin
         rec[R.area_mean] = ssum / nrec
@@ -100,6 +104,11 @@ def record_step(y, fv, par, ctrl, trace, events, trk, st, rec, p_b, g_b, s_b, mo
     rec[R.irregularity_period] = tracker.irregularity(trk, CYCLE.period, nirr)
     rec[R.irregularity_amplitude] = tracker.irregularity(trk, CYCLE.s_max, nirr)
     rec[R.target] = par[P.target]
+    rec[R.target_next] = par[P.target_next]
+    rec[R.mfdr_target] = par[P.mfdr_target]
+    # the maximum flow declination rate of the quasi-steady flow U = S sqrt(2 P / rho) at the
+    # step's lung pressure (trace samples rec_every sub-steps apart)
+    rec[R.mfdr] = -dmin / (st[S.rec_every] * st[S.tau]) * math.sqrt(2.0 * max(p_b, 0.0) / fv[kn.F_rho])
     if phon:
         tm = tracker.last_mean(trk, CYCLE.period, 4)
         f0 = 1.0 / tm
@@ -155,6 +164,7 @@ def finish_step(
     widx,
     olo,
     ohi,
+    fidx,
     p_b,
     g_b,
     s_b,
@@ -167,7 +177,7 @@ def finish_step(
     """Stages 4–6 of a control step of one fold (the last arguments as :func:`record_step` takes them)."""
     record_step(y, fv, par, ctrl, trace, events, trk, st, rec, p_b, g_b, s_b, mode0, t0, status, nrec, nev)
     rewards.write_rewards(rec, st)
-    observe(rec, st, trace, widx, olo, ohi, obs)
+    observe(rec, st, trace, widx, olo, ohi, fidx, obs)
     for i in range(N_SHAPE):
         sha[i] = shb[i]
     ctrl[C.pressure] = p_b
@@ -197,6 +207,7 @@ def step_row(
     widx,
     olo,
     ohi,
+    fidx,
 ):
     """One control step of one fold (see the module docstring). Returns the kernel status."""
     p_a, p_b, g_a, g_b, s_b = commands(fv, par, ctrl, sha, shb, tedges, tcoef, st)
@@ -236,6 +247,7 @@ def step_row(
         widx,
         olo,
         ohi,
+        fidx,
         p_b,
         g_b,
         s_b,
@@ -268,6 +280,7 @@ def step_batch(
     widx,
     olo,
     ohi,
+    fidx,
     active,
     smoothing_table,
 ):
@@ -334,6 +347,7 @@ def step_batch(
                     widx,
                     olo,
                     ohi,
+                    fidx,
                     c[1],
                     c[3],
                     c[4],
@@ -346,7 +360,9 @@ def step_batch(
 
 
 @njit(cache=True)
-def step_single(Y, FV, PAR, CTRL, SHA, SHB, SCR, TR, EV, TRK, tedges, tcoef, st, REC, OBS, widx, olo, ohi):
+def step_single(
+    Y, FV, PAR, CTRL, SHA, SHB, SCR, TR, EV, TRK, tedges, tcoef, st, REC, OBS, widx, olo, ohi, fidx
+):
     """:func:`step_row` on row 0 on the calling thread: the single env's entry point.
 
     Serial, so that a batch of one neither wakes numba's worker threads nor
@@ -371,6 +387,7 @@ def step_single(Y, FV, PAR, CTRL, SHA, SHB, SCR, TR, EV, TRK, tedges, tcoef, st,
         widx,
         olo,
         ohi,
+        fidx,
     )
 
 
@@ -387,6 +404,6 @@ def empty_rows(n: int, n_rec: int, n_ev: int, n_obs: int) -> dict[str, np.ndarra
         "TR": np.zeros((n, n_rec, kn.NTRACE)),
         "EV": np.zeros((n, n_ev, kn.NEVENT)),
         "TRK": np.zeros((n, TRACKER_WIDTH)),
-        "REC": np.zeros((n, RECORD_TERMS + len(rewards.TERMS))),
+        "REC": np.zeros((n, RECORD_FEATURES + N_FEATURES)),
         "OBS": np.zeros((n, n_obs)),
     }

@@ -1,13 +1,13 @@
-"""Native batched ``VectorEnv`` for the HoldPitch family: one numba call over N folds per step.
+"""Native batched ``VectorEnv`` of every task: one numba call over N folds per step.
 
-Registered as the ``vector_entry_point`` of every HoldPitch id, so
+Registered as the ``vector_entry_point`` of every id, so
 ``gymnasium.make_vec("vf_gym/HoldPitch-v0", num_envs=N)`` builds it.  The
 rows are stepped by :func:`vf_gym.envs.step.step_batch`: blocks of four
 folds in parallel over cores, each block integrated in SIMD lockstep by
 :func:`vf_gym.core.lanes.advance_lanes`, which returns the scalar kernel's
 numbers bit for bit.  Row i is seeded like a single env reset with
 ``seed + i``, and every other per-row operation is the same code as in
-:class:`~vf_gym.envs.hold_pitch.HoldPitchEnv`, so trajectories equal those
+:class:`~vf_gym.envs.voice.VoiceEnv`, so trajectories equal those
 of N single envs (wrapped in ``TimeLimit``) under the same seeds and actions.
 
 Autoreset follows Gymnasium's NEXT_STEP mode: the step after a row ended
@@ -27,17 +27,17 @@ from gymnasium.vector.utils import batch_space
 from vf_gym.core import kernel as kn
 from vf_gym.envs.batch import FoldBatch
 from vf_gym.envs.config import Config
-from vf_gym.envs.hold_pitch import check_action
 from vf_gym.envs.layout import CONTROL, PARAMS, RECORD
 from vf_gym.envs.options import reset_mask, row_options
+from vf_gym.envs.voice import check_action
 
 #: per-row quantities that get_attr reads from the rows' parameters
 _ROW_INFO = ("target_hz", "f1_hz", "f2_hz")
 _CONFIG_FIELDS = frozenset(Config.__dataclass_fields__)
 
 
-class HoldPitchVectorEnv(VectorEnv):
-    """N HoldPitch folds in one batch (arguments as :class:`HoldPitchEnv`, plus
+class VoiceVectorEnv(VectorEnv):
+    """N folds on one task in one batch (arguments as the task's single env, ``task`` among them, plus
     ``num_envs``, ``max_episode_steps``, the truncation horizon (None = never),
     and ``num_threads``, the numba threads for the core: ``"auto"`` (default)
     keeps whichever of 1 thread and numba's full count (``NUMBA_NUM_THREADS``)
@@ -82,10 +82,7 @@ class HoldPitchVectorEnv(VectorEnv):
             raise ValueError(
                 f"num_threads = {num_threads!r} is invalid; expected 'auto', None or an integer >= 1"
             )
-        try:
-            self.cfg = Config(**kwargs)
-        except TypeError as e:
-            raise ValueError(f"bad argument: {e}") from None
+        self.cfg = Config.of(**kwargs)
         self.num_envs = int(num_envs)
         self.render_mode = render_mode
         self.max_episode_steps = max_episode_steps
@@ -255,4 +252,7 @@ class HoldPitchVectorEnv(VectorEnv):
         return tuple(frames)
 
 
-__all__ = ["HoldPitchVectorEnv"]
+#: the name of the first release
+HoldPitchVectorEnv = VoiceVectorEnv
+
+__all__ = ["HoldPitchVectorEnv", "VoiceVectorEnv"]
