@@ -24,7 +24,9 @@ REASONS = set(TERMINATION_REASONS.values())
 
 
 def n_act(env_id: str) -> int:
-    return 3 if ENV_IDS[env_id].get("tension") else 2
+    from vf_gym.envs.config import Config
+
+    return Config.of(**gym.spec(env_id).kwargs).n_act
 
 
 def rollout(env, actions, seed):
