@@ -12,11 +12,12 @@ last half of the hold, per setting:
 
 * median F0 of the phonating steps [Hz];
 * the fraction of steps in the regular regime;
-* median MFDR [l/s²] of the phonating steps, with the step record's
-  definition: MFDR = sqrt(2 P / ρ) · max over consecutive trace samples of
-  −(S[r] − S[r−1]) / Δt, the largest declination of the quasi-steady flow
-  U = S sqrt(2 P / ρ) (the flow the audio output uses) within the control step,
-  P the step's smoothed lung pressure at its end, Δt = rec_every · τ (100 µs);
+* median MFDR [l/s²] of the phonating steps, the step record's
+  (``info["mfdr_lps2"]``, ``docs/tasks.md``): sqrt(2 P / ρ) · max over
+  consecutive trace samples of −(S[r] − S[r−1]) / Δt, the largest declination
+  of the quasi-steady flow U = S sqrt(2 P / ρ) (the flow the audio output uses)
+  within the control step, P the step's smoothed lung pressure at its end,
+  Δt = rec_every · τ (100 µs);
 * median and 95th percentile of σ_max (Eq. 34, ``info["sigma_max_pa"]``) [Pa];
 * mean Q (Eq. 31) [l/s].
 
@@ -58,8 +59,6 @@ import numpy as np  # noqa: E402
 from tqdm import tqdm  # noqa: E402
 
 import vf_gym  # noqa: E402,F401
-from vf_gym.core import kernel as kn  # noqa: E402
-from vf_gym.envs.layout import RECORD  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 OUT_JSON = ROOT / "vf_gym" / "envs" / "tasks" / "data" / "voice_map.json"
@@ -90,15 +89,6 @@ def grid(quick: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return np.arange(100.0, 2500.0 + 1.0, 50.0), np.linspace(0.18e-3, 0.6e-3, 8), np.linspace(0.8, 2.4, 33)
 
 
-def mfdr_rows(tr: np.ndarray, n_rec: np.ndarray, p_lungs: np.ndarray, rho: float, dt: float) -> np.ndarray:
-    """MFDR [m³/s²] of every row's last step: sqrt(2 P/ρ) · max_r −(S[r] − S[r−1])/Δt (0 if S never falls)."""
-    s = tr[:, :, kn.TR_S]
-    d = -(s[:, 1:] - s[:, :-1]) / dt
-    valid = np.arange(1, s.shape[1])[None, :] < n_rec[:, None]
-    d = np.where(valid, d, 0.0)
-    return np.sqrt(2.0 * np.maximum(p_lungs, 0.0) / rho) * np.maximum(d.max(axis=1), 0.0)
-
-
 def measure(settings: np.ndarray, hold: float, num_envs: int) -> dict[str, np.ndarray]:
     """Per-setting measurements over the last half of a ``hold`` [s] of each (P [Pa], g [m], s) row."""
     env = gym.make_vec(ENV_ID, num_envs=num_envs, f1=F1_HZ, f2=F2_HZ)
@@ -107,8 +97,6 @@ def measure(settings: np.ndarray, hold: float, num_envs: int) -> dict[str, np.nd
     b = u._b
     n_hold = int(round(hold / cfg.control_dt))
     first = n_hold - n_hold // 2
-    dt = cfg.rec_every * cfg.tau
-    rho = cfg.fold.rho
     n = len(settings)
     out = {k: np.full(n, np.nan) for k in ("f0", "frac_regular", "mfdr", "sigma_med", "sigma_p95", "q")}
     out["mfdr_drift"] = np.full(n, np.nan)
@@ -133,15 +121,10 @@ def measure(settings: np.ndarray, hold: float, num_envs: int) -> dict[str, np.nd
             _, _, term, trunc, info = env.step(act)
             failed |= term | trunc
             if k >= first:
-                rec = b.a["REC"]
                 phons.append(info["phonating"] & ~failed)
                 f0s.append(info["f0_hz"])
                 regs.append((info["regime"] == "regular") & ~failed)
-                mfdrs.append(
-                    mfdr_rows(
-                        b.a["TR"], rec[:, RECORD.n_rec].astype(np.int64), rec[:, RECORD.pressure], rho, dt
-                    )
-                )
+                mfdrs.append(info["mfdr_lps2"] * 1e-3)  # the step record's MFDR [m^3/s^2]
                 sigs.append(info["sigma_max_pa"])
                 qs.append(info["q_lps"])
         ph = np.array(phons)
@@ -520,8 +503,9 @@ def write(args, ps, gs, ss, settings: np.ndarray, m: dict, sel: dict) -> None:
             "gap_mm": [sig(x * 1e3) for x in gs],
             "tension": [sig(x) for x in ss],
         },
-        "mfdr_definition": "sqrt(2 P/rho) * max over consecutive trace samples of -(S[r]-S[r-1])/dt, "
-        "dt = rec_every*tau; per setting the median over the phonating steps of the last half",
+        "mfdr_definition": "the step record's mfdr (info['mfdr_lps2']): sqrt(2 P/rho) * max over consecutive "
+        "trace samples of -(S[r]-S[r-1])/dt, dt = rec_every*tau; per setting the median over the phonating "
+        "steps of the last half",
         "settings": {k: [sig(x) for x in v] for k, v in cols.items()}
         | {
             k: [None if not math.isfinite(x) else round(float(x), 3) for x in m[c]]
