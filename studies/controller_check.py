@@ -1,7 +1,7 @@
 """Learnable and non-trivial: a constant mid action misses most targets, a pressure feedback controller
 hits them.
 
-Run:  NUMBA_NUM_THREADS=2 .venv/bin/python studies/controller_check.py [--episodes 20] [--id ID]
+Run:  NUMBA_NUM_THREADS=2 .venv/bin/python studies/controller_check.py [--episodes 20] [--id ID] [--steps N]
 
 The feedback controller (documented in docs/envs.md) is an integral
 controller on the pressure action with a fixed gap action:
@@ -19,6 +19,15 @@ and for the constant action (0, 0) (1250 Pa, 0.39 mm); "hit" means within
 For ``HoldPitchTension-v0`` the feedback acts on tension instead:
 a_s <- clip(a_s - 0.03 e, -1, 1) (while phonating), P = min(700 Pa x s^2,
 2400 Pa) to stay above the onset that rises with tension, gap 0.3 mm.
+
+For the tasks with an MFDR target (``PitchLoudness-v0``, ``SafePhonation-v0``)
+the check runs the evaluation protocol (:func:`vf_gym.agents.protocol.evaluate`,
+fair protocol, held-out seeds, 250 steps) for the constant mid action and for
+the scripted baseline (:class:`vf_gym.agents.baselines.ScriptedLoudnessController`),
+and reports the protocol metrics and the fraction of episodes that hit:
+median pitch error <= 10 cents and median |log2(MFDR / target)| <= 0.15 (and,
+on SafePhonation-v0, sigma_max over the threshold in <= 5 % of the phonating
+steps), the targets of issue 10.
 """
 
 from __future__ import annotations
@@ -84,7 +93,42 @@ def run_episode(
     return err, bool(err < HIT_ST and np.mean(regular) > 0.9), float(np.mean(air))
 
 
+#: the per-episode hit of the MFDR tasks: median cents, median |log2 MFDR ratio|, stress fraction
+HIT_CENTS, HIT_OCTAVES, HIT_OVER = 10.0, 0.15, 0.05
+
+
+def has_mfdr_target(env_id: str) -> bool:
+    from vf_gym.agents.protocol import has_mfdr_target as has
+
+    env = gym.make(env_id)
+    out = has(env.unwrapped.cfg)
+    env.close()
+    return out
+
+
+def check_loudness(env_id: str, episodes: int = 20, n_steps: int = 250) -> dict:
+    """The protocol metrics and the hit fraction of the constant action and the scripted baseline."""
+    from vf_gym.agents.protocol import evaluate, step_metrics
+
+    safe = "SafePhonation" in env_id
+    res = {}
+    for policy in ("constant", "scripted"):
+        metrics, logs = evaluate(env_id, policy, episodes, max_episode_steps=n_steps)
+        hits = []
+        for lg in logs:
+            m = step_metrics([lg])
+            hits.append(
+                m["median_abs_cents"] <= HIT_CENTS
+                and m["median_abs_log2_mfdr"] <= HIT_OCTAVES
+                and (not safe or m["frac_sigma_over_threshold"] <= HIT_OVER)
+            )
+        res[policy] = {**metrics, "hit_fraction": float(np.mean(hits))}
+    return res
+
+
 def check(env_id: str = "vf_gym/HoldPitch-v0", episodes: int = 20, n_steps: int = 100) -> dict:
+    if has_mfdr_target(env_id):
+        return check_loudness(env_id, episodes, n_steps)
     env = gym.make(env_id)
     res = {}
     for policy in ("constant", "feedback"):
@@ -114,12 +158,27 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--episodes", type=int, default=20)
     ap.add_argument("--id", default="vf_gym/HoldPitch-v0")
+    ap.add_argument(
+        "--steps", type=int, default=0, help="steps per episode (default 100; 250 for the MFDR tasks)"
+    )
     ap.add_argument("--gap-scan", action="store_true", help="mean reward of the controller per fixed gap")
     args = ap.parse_args()
     if args.gap_scan:
         gap_scan()
         return
-    res = check(args.id, args.episodes)
+    if has_mfdr_target(args.id):
+        res = check_loudness(args.id, args.episodes, args.steps or 250)
+        for k, v in res.items():
+            print(
+                f"{args.id} {k:9s}: median |error| {v['median_abs_cents']:.2f} c "
+                f"(p90 {v['p90_abs_cents']:.1f}), "
+                f"median |log2 MFDR/target| {v['median_abs_log2_mfdr']:.3f} "
+                f"(within 0.15: {100 * v['frac_mfdr_within_0.15']:.0f} %), sigma_max over the threshold "
+                f"{100 * v['frac_sigma_over_threshold']:.1f} % of phonating steps, non-regular "
+                f"{100 * v['frac_nonregular']:.1f} %, hits {100 * v['hit_fraction']:.0f} % of {v['episodes']}"
+            )
+        return
+    res = check(args.id, args.episodes, args.steps or 100)
     for k, v in res.items():
         print(
             f"{args.id} {k:9s}: mean |error| {v['mean_abs_err_st']:.3f} st, "

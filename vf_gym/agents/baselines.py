@@ -30,6 +30,24 @@
   env's initial operating point.  It reads only the observation, so it uses
   feedback wherever the fold is tuned.
 
+* :class:`ScriptedLoudnessController` – the scripted baseline of the tasks
+  with an MFDR target (``vf_gym/PitchLoudness-v0``, ``vf_gym/SafePhonation-v0``):
+  three integrators on the observation, found by the feature names of the
+  env's observation (``cfg.features``):
+
+  - tension on the pitch error e [semitones]: u_s ← u_s − ``k_tension`` · e,
+    started from the target (s = target / 100 Hz, the fold's f1) and held
+    while silent;
+  - pressure on the MFDR error m [octaves] (MFDR rises with pressure):
+    u_p ← u_p − ``k_pressure`` · m; silent: u_p += ``k_silent``;
+  - gap: held at ``gap_m`` (0.42 mm); when the observation has the stress
+    excess x = σ_max / threshold (SafePhonation), u_g ← u_g + ``k_gap`` ·
+    (x − ``excess_target``) (a wider gap meets the same pitch and MFDR at a
+    lower σ_max, ``docs/envs.md``); irregular phonation widens the gap by
+    ``k_irregular`` per step.
+
+  Its constants are its dataclass fields (``make_baseline`` does not tune them).
+
   Its free constants (``TUNABLE``: the half-gap, the gains, the pressure
   schedule of the tension variant) can be replaced, ``make_baseline("scripted",
   env, constants={...})``; ``agents/tune_baseline.py`` chooses them by a grid
@@ -48,6 +66,7 @@ __all__ = [
     "TUNABLE",
     "ConstantPolicy",
     "RandomPolicy",
+    "ScriptedLoudnessController",
     "ScriptedPressureController",
     "load_constants",
     "make_baseline",
@@ -155,6 +174,58 @@ class ScriptedPressureController:
         return np.asarray([self.u, self.gap_action], dtype=np.float32)
 
 
+@dataclass
+class ScriptedLoudnessController:
+    """Integral feedback of tension on pitch, pressure on MFDR (and gap on stress), see the module
+    docstring.  ``features`` are the names of the observation's components (``cfg.features``)."""
+
+    features: tuple = ()
+    k_tension: float = 0.03
+    k_pressure: float = 0.25
+    k_silent: float = 0.05
+    k_gap: float = 0.1
+    excess_target: float = 0.9
+    k_irregular: float = 0.05
+    irr_threshold: float = 0.05
+    gap_m: float = 0.42e-3
+    f1_hz: float = 100.0
+    p_range: tuple = (0.0, 2500.0)
+    gap_range: tuple = (0.18e-3, 0.6e-3)
+    tension_range: tuple = (0.8, 2.4)
+    name: str = "scripted"
+
+    def __post_init__(self) -> None:
+        f = list(self.features)
+        need = ("pitch_error", "phonating", "pressure", "gap", "target", "mfdr_error", "tension")
+        missing = [n for n in need if n not in f]
+        if missing:
+            raise ValueError(f"the loudness controller needs the observation features {missing}")
+        self.i = {n: f.index(n) for n in need + ("irregularity_period", "irregularity_amplitude")}
+        self.i_excess = f.index("sigma_excess") if "sigma_excess" in f else None
+
+    def reset(self, obs) -> None:
+        obs = np.asarray(obs, dtype=np.float64)
+        self.up = float(obs[self.i["pressure"]])
+        s0 = float(np.clip(100.0 * 2.0 ** obs[self.i["target"]] / self.f1_hz, *self.tension_range))
+        self.us = ScriptedPressureController._norm(s0, self.tension_range)
+        self.ug = ScriptedPressureController._norm(self.gap_m, self.gap_range)
+
+    def act(self, obs) -> np.ndarray:
+        obs = np.asarray(obs, dtype=np.float64)
+        i = self.i
+        if obs[i["phonating"]] < 0.5:
+            self.up += self.k_silent
+        else:
+            self.us -= self.k_tension * 12.0 * obs[i["pitch_error"]]
+            self.up -= self.k_pressure * obs[i["mfdr_error"]]
+            if max(obs[i["irregularity_period"]], obs[i["irregularity_amplitude"]]) > self.irr_threshold:
+                self.ug += self.k_irregular
+            if self.i_excess is not None:
+                self.ug += self.k_gap * (obs[self.i_excess] - self.excess_target)
+        self.up, self.ug, self.us = (float(np.clip(v, -1.0, 1.0)) for v in (self.up, self.ug, self.us))
+        return np.asarray([self.up, self.ug, self.us], dtype=np.float32)
+
+
 def _check_constants(constants: dict) -> dict:
     if not isinstance(constants, dict):
         raise ValueError(f"constants = {constants!r} is not a dict; expected keys among {', '.join(TUNABLE)}")
@@ -192,6 +263,17 @@ def make_baseline(name: str, env, seed: int = 0, constants: dict | None = None):
         return RandomPolicy(env.action_space, seed=seed)
     if name == "constant":
         return ConstantPolicy(env.action_space)
+    if name == "scripted" and "mfdr_error" in env.unwrapped.cfg.features:
+        if constants:
+            raise ValueError("the loudness controller's constants are not tunable here; omit constants")
+        cfg = env.unwrapped.cfg
+        return ScriptedLoudnessController(
+            features=tuple(cfg.features),
+            f1_hz=float(cfg.f1),
+            p_range=tuple(cfg.p_range),
+            gap_range=tuple(cfg.gap_range),
+            tension_range=tuple(cfg.tension_range),
+        )
     if name == "scripted":
         cfg = env.unwrapped.cfg
         kw = _check_constants(constants) if constants else {}

@@ -61,7 +61,17 @@ Both protocols
   - ``frac_silent``: fraction of steps not phonating;
   - ``mean_sigma_max_pa``: mean ``info["sigma_max_pa"]`` over phonating steps;
   - a step after a termination (the model's validity left) counts as silent,
-    so failures are paid for over the rest of the horizon.
+    so failures are paid for over the rest of the horizon;
+  - on a task with an MFDR target (``vf_gym/PitchLoudness-v0``,
+    ``vf_gym/SafePhonation-v0``; the fair protocol draws the episode's
+    (F0, MFDR) pair with the task's own draw from the voice map, and passes
+    both as reset options), also ``median_abs_log2_mfdr``: |log2(MFDR /
+    target MFDR)| over the same steps, a silent step counting as
+    ``SILENT_OCTAVES`` = 2 (the MFDR term's cap, which also caps every
+    error); ``frac_mfdr_within_0.15``: the fraction of steps with it <= 0.15;
+    ``frac_sigma_over_threshold``: the fraction of the phonating steps whose
+    ``info["sigma_max_pa"]`` exceeds the env's ``sigma_threshold``.  These
+    tasks have no legacy grid and no edge targets.
 
 Target schedule (env kwarg ``target_schedule_every`` = K): a new target is
 drawn from the band every K steps (from the episode's seeded generator, so it
@@ -106,6 +116,9 @@ HOLD_CHECK_STEPS = 5
 SKIP_S = 0.1
 SILENT_CENTS = 1200.0
 WITHIN_CENTS = 20.0
+#: the MFDR error of a silent step [octaves] (the MFDR reward term's cap), and the tolerance of issue 10
+SILENT_OCTAVES = 2.0
+WITHIN_OCTAVES = 0.15
 #: the keys of ``evaluate.py --json`` (the protocol metrics of :func:`step_metrics`)
 JSON_KEYS = (
     "median_abs_cents",
@@ -116,6 +129,8 @@ JSON_KEYS = (
     "mean_sigma_max_pa",
     "episodes",
 )
+#: the keys :func:`step_metrics` adds on a task with an MFDR target
+MFDR_KEYS = ("median_abs_log2_mfdr", "frac_mfdr_within_0.15", "frac_sigma_over_threshold")
 #: the keys :func:`settling_metrics` adds in the target-schedule mode
 SCHEDULE_KEYS = (
     "target_steps",
@@ -153,6 +168,11 @@ def edge_target(lo: float, hi: float, k: int) -> float:
     return (lo * 2.0**-c, lo, hi, hi * 2.0**c)[k % 4]
 
 
+def has_mfdr_target(cfg) -> bool:
+    """Whether the env's task asks for an MFDR (its reward has the MFDR term)."""
+    return "mfdr" in cfg.task_spec.rewards
+
+
 def episode_options(
     cfg,
     j: int,
@@ -182,6 +202,13 @@ def episode_options(
     rng = np.random.default_rng(seed)
     f1, f2 = _fold(cfg, rng, tuning_scale, ratio, f1)
     lo, hi = cfg.target_band(f1)
+    if has_mfdr_target(cfg):
+        if protocol == "legacy" or targets == "edge":
+            raise ValueError(
+                f"the task {cfg.task!r} draws (F0, MFDR) pairs from the voice map: it has the fair protocol "
+                "over its targets only (no legacy grid, no edge targets)"
+            )
+        return seed, _mfdr_options(cfg, rng, f1, f2, redraw)
     if protocol == "legacy":
         target = (
             edge_target(lo, hi, j)
@@ -200,6 +227,19 @@ def episode_options(
         if cfg.tension:
             opts["tension"] = float(np.clip(rng.uniform(*INIT_TENSION), *cfg.tension_range))
     return seed, opts
+
+
+def _mfdr_options(cfg, rng, f1: float, f2: float, redraw: int) -> dict:
+    """Fair-protocol options of a task with an MFDR target: its own (F0, MFDR) draw, then the
+    operating point as for HoldPitch."""
+    t = cfg.task_spec.draw_targets(rng, cfg, f1, f2)
+    opts = {"target": float(np.atleast_1d(t.f0)[0]), "mfdr_target": float(t.mfdr), "f1": f1, "f2": f2}
+    for _ in range(redraw + 1):
+        opts["p_lungs"] = float(np.clip(rng.uniform(*INIT_P_LUNGS_PA), *cfg.p_range))
+        opts["gap"] = float(np.clip(rng.uniform(*INIT_GAP_M), *cfg.gap_range))
+        if cfg.tension:
+            opts["tension"] = float(np.clip(rng.uniform(*INIT_TENSION), *cfg.tension_range))
+    return opts
 
 
 def feasible_episode(env, j: int, max_redraws: int | None = None, **kw) -> tuple[int, dict, int]:
@@ -285,6 +325,12 @@ class EpisodeLog:
     """the target's position in the fold's band, log scale (0 lower edge, 1 upper), set by evaluate"""
     redraws: int = 0
     """how often the fair protocol redrew the initial operating point (feasible_episode), set by evaluate"""
+    mfdr_target: float = 0.0
+    """the episode's target MFDR [l/s^2]; 0: none"""
+    sigma_threshold: float = float("nan")
+    """the env's sigma_threshold [Pa]"""
+    mfdr: list = field(default_factory=list)
+    """measured MFDR of each step [l/s^2]"""
 
 
 def run_episode(env, policy, seed: int, options: dict, record_area: bool = False):
@@ -296,8 +342,11 @@ def run_episode(env, policy, seed: int, options: dict, record_area: bool = False
     """
     obs, info = env.reset(seed=seed, options=options)
     policy.reset(obs)
+    cfg = env.unwrapped.cfg
     log = EpisodeLog(options["target"], options["f1"], options["f2"])
-    dt = env.unwrapped.cfg.control_dt
+    log.mfdr_target = float(info.get("mfdr_target_lps2", 0.0))
+    log.sigma_threshold = float(cfg.sigma_threshold)
+    dt = cfg.control_dt
     horizon = env.spec.max_episode_steps if env.spec and env.spec.max_episode_steps else 250
     area = []
     k = 0
@@ -313,6 +362,7 @@ def run_episode(env, policy, seed: int, options: dict, record_area: bool = False
         log.phon.append(bool(info["phonating"]))
         log.regular.append(info["regime"] == "regular")
         log.sigma.append(info["sigma_max_pa"])
+        log.mfdr.append(info["mfdr_lps2"])
         log.actions.append(np.asarray(a, dtype=np.float64).ravel().tolist())
         if record_area:
             area.append(_area_trace(env.unwrapped))
@@ -328,6 +378,7 @@ def run_episode(env, policy, seed: int, options: dict, record_area: bool = False
         log.phon.append(False)
         log.regular.append(False)
         log.sigma.append(0.0)
+        log.mfdr.append(0.0)
         log.actions.append([np.nan] * env.action_space.shape[0])
     return (log, area) if record_area else log
 
@@ -356,6 +407,7 @@ def step_metrics(logs: list[EpisodeLog], skip_s: float = SKIP_S) -> dict:
     ph = np.concatenate(phon)
     rg = np.concatenate(reg)
     sg = np.concatenate(sig)
+    extra = mfdr_metrics(logs, skip_s) if any(lg.mfdr_target > 0.0 for lg in logs) else {}
     return {
         "median_abs_cents": float(np.median(c)),
         "p90_abs_cents": float(np.percentile(c, 90)),
@@ -364,6 +416,30 @@ def step_metrics(logs: list[EpisodeLog], skip_s: float = SKIP_S) -> dict:
         "frac_silent": float(np.mean(~ph)),
         "mean_sigma_max_pa": float(np.mean(sg)) if len(sg) else 0.0,
         "episodes": len(logs),
+        **extra,
+    }
+
+
+def mfdr_metrics(logs: list[EpisodeLog], skip_s: float = SKIP_S) -> dict:
+    """The MFDR-task metrics (:data:`MFDR_KEYS`, see the module docstring) over the same steps."""
+    err, over = [], []
+    for lg in logs:
+        t = np.asarray(lg.t)
+        m = t > skip_s + 1e-9
+        ph = np.asarray(lg.phon)[m] & (np.asarray(lg.f0)[m] > 0)
+        md = np.asarray(lg.mfdr)[m]
+        e = np.full(md.shape, SILENT_OCTAVES)
+        ok = ph & (md > 0.0)
+        if lg.mfdr_target > 0.0:
+            e[ok] = np.minimum(np.abs(np.log2(md[ok] / lg.mfdr_target)), SILENT_OCTAVES)
+        err.append(e)
+        over.append(np.asarray(lg.sigma)[m][ph] > lg.sigma_threshold)
+    e = np.concatenate(err)
+    ov = np.concatenate(over)
+    return {
+        "median_abs_log2_mfdr": float(np.median(e)),
+        "frac_mfdr_within_0.15": float(np.mean(e <= WITHIN_OCTAVES)),
+        "frac_sigma_over_threshold": float(np.mean(ov)) if len(ov) else 0.0,
     }
 
 

@@ -22,8 +22,10 @@ keys added to the ``--json`` object.
 
 ``--json`` prints one JSON object with exactly the keys median_abs_cents,
 p90_abs_cents, frac_within_20_cents, frac_nonregular, frac_silent,
-mean_sigma_max_pa and episodes; ``--out FILE`` writes a fuller record (per
-target rows, terminations, mean return, wall time).
+mean_sigma_max_pa and episodes (and, on a task with an MFDR target,
+median_abs_log2_mfdr, frac_mfdr_within_0.15 and frac_sigma_over_threshold);
+``--out FILE`` writes a fuller record (per target rows, terminations, mean
+return, wall time).
 
 A policy that cannot run on the env (a missing file, an unknown name, a file
 that is not an SB3 policy, missing normalisation statistics, spaces of
@@ -46,6 +48,7 @@ from vf_gym.agents.baselines import load_constants, make_baseline
 from vf_gym.agents.policy import POLICY_NAMES
 from vf_gym.agents.protocol import (
     JSON_KEYS,
+    MFDR_KEYS,
     PROTOCOLS,
     SCHEDULE_KEYS,
     TARGET_MODES,
@@ -201,11 +204,13 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     wall = time.perf_counter() - t0
     keys = JSON_KEYS
+    if MFDR_KEYS[0] in metrics:  # a task with an MFDR target
+        keys = JSON_KEYS + MFDR_KEYS
     if a.schedule_every:
         metrics.update(
             settling_metrics(logs, gym.spec(a.env).kwargs.get("control_dt", 0.02), a.schedule_every)
         )
-        keys = JSON_KEYS + SCHEDULE_KEYS
+        keys = keys + SCHEDULE_KEYS
     if a.out:
         rec = {
             "env": a.env,
