@@ -9,12 +9,15 @@ Run:  NUMBA_NUM_THREADS=2 .venv/bin/python benchmarks/bench_env.py [--quick]
 2. the native vector env at N = 1, 8, 64, 256 vs a loop of N single envs and
    vs ``SyncVectorEnv`` over the single env (per fold-step);
 3. gymnasium's ``Pendulum-v1`` step time, as a yardstick;
+3b. the single-env step of every other registered id (every task) vs HoldPitch-v0's, with the same
+   pressure and gap actions (tension held at action 0), taking turns chunk by chunk (``--tasks``);
 4. cold start (import, make, reset and first step) in a fresh interpreter
    with a warm numba cache.
 
 Actions are a fixed pseudo-random sequence in the phonating part of the box.
 Targets: (1) ratio <= 1.3; (2) at N = 64 >= 1.7x faster per fold than the
-loop of single envs and >= 5x faster than SyncVectorEnv (on 2 cores).
+loop of single envs and >= 5x faster than SyncVectorEnv (on 2 cores); (3b) a
+task's step <= 1.1x HoldPitch-v0's.
 
 Method: every pass starts from the same reset and replays the same actions,
 so chunk k of 10 steps is the same work in every pass.  The contenders take
@@ -284,6 +287,28 @@ print(t1 - t0, t2 - t1)
 """
 
 
+def bench_tasks(env_ids, n_steps: int, repeats: int) -> dict:
+    """Single-env step time of each id [us] and its ratio to HoldPitch-v0's, measured together."""
+    acts2 = actions(n_steps, 1)[:, 0]
+    runs = {}
+    for env_id in (ENV_ID, *env_ids):
+        env = gym.make(env_id)
+        n_act = env.action_space.shape[0]
+        acts = np.zeros((n_steps, n_act), dtype=np.float32)
+        acts[:, :2] = acts2
+
+        def step(k, env=env, acts=acts):
+            env.step(acts[k])
+
+        def reset(env=env):
+            env.reset(seed=0)
+
+        runs[env_id] = (step, reset)
+    t = time_passes(runs, np.arange(n_steps), repeats)
+    base = t[ENV_ID]
+    return {k: (v / n_steps * 1e6, v / base) for k, v in t.items()}
+
+
 def bench_cold() -> tuple[float, float]:
     subprocess.run([sys.executable, "-c", COLD], check=True, capture_output=True)  # warm the cache
     out = subprocess.run([sys.executable, "-c", COLD], check=True, capture_output=True, text=True)
@@ -294,7 +319,23 @@ def bench_cold() -> tuple[float, float]:
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true", help="fewer steps (for a smoke run)")
+    ap.add_argument(
+        "--tasks",
+        default=None,
+        help="comma-separated ids to time against HoldPitch-v0 (default: every other registered id)",
+    )
+    ap.add_argument("--tasks-only", action="store_true", help="only the per-task step costs (3b)")
     args = ap.parse_args()
+    from vf_gym.envs import ENV_IDS
+
+    task_ids = [i for i in (args.tasks.split(",") if args.tasks else ENV_IDS) if i != ENV_ID]
+    for env_id in task_ids:
+        if env_id not in ENV_IDS:
+            sys.exit(f"bench_env: --tasks: {env_id!r} is not a registered id; expected among {list(ENV_IDS)}")
+    if args.tasks_only:
+        for k, (us, ratio) in bench_tasks(task_ids, 100 if args.quick else 240, 9).items():
+            print(f"{k}: {us:.1f} us/step, {ratio:.3f}x HoldPitch-v0 (target <= 1.1)")
+        return
     # inside one episode (250 steps): a reset's pre-roll is not a step
     n_single = 100 if args.quick else 240
     n_vec = 10 if args.quick else 200
@@ -315,6 +356,8 @@ def main() -> None:
     )
     pend = bench_pendulum(2000)
     print(f"Pendulum-v1: {pend:.1f} us/step; HoldPitch single step = {s['env_step_us'] / pend:.1f}x Pendulum")
+    for k, (us, ratio) in bench_tasks(task_ids, n_single, 9).items():
+        print(f"{k}: {us:.1f} us/step, {ratio:.3f}x HoldPitch-v0 (target <= 1.1)")
     for r in bench_vector((1, 8, 64, 256), n_vec, 3 if args.quick else 5):
         print(
             f"N={r['N']:4d}: native {r['native_us_per_fold']:7.1f} us/fold-step "
