@@ -538,6 +538,26 @@ def write(args, ps, gs, ss, settings: np.ndarray, m: dict, sel: dict) -> None:
     print(f"\nwrote {args.json} ({args.json.stat().st_size / 1e3:.0f} kB)")
     figure(args.figure, sel["f0"], sel["mfdr"], sr, sel["bands"])
     print(f"wrote {args.figure}")
+    if args.json == OUT_JSON:
+        env_pools()
+
+
+def env_pools() -> None:
+    """The targets PitchLoudness-v0 and SafePhonation-v0 draw from (their default configs), read back
+    from the package data just written."""
+    from vf_gym.envs.tasks import voice_map
+
+    voice_map.load.cache_clear()
+    pool = voice_map.load()
+    for env_id, safe in (("vf_gym/PitchLoudness-v0", False), ("vf_gym/SafePhonation-v0", True)):
+        cfg = gym.make(env_id).unwrapped.cfg
+        i = voice_map.targets_pool(cfg, F1_HZ, F2_HZ, safe)
+        f0, mf = pool.f0[i], pool.mfdr[i] * 1e3
+        print(
+            f"{env_id} targets: {len(i)} pairs, F0 {span(f0, '.1f')} Hz, MFDR {span(mf, '.0f')} l/s^2 "
+            f"(median {np.median(mf):.0f})"
+            + (f", met at or below {cfg.sigma_threshold:.0f} Pa" if safe else "")
+        )
 
 
 if __name__ == "__main__":

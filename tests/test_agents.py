@@ -211,9 +211,11 @@ def test_pretrained_beats_constant(path):
 @pytest.mark.slow
 @pytest.mark.parametrize("path", PRETRAINED, ids=[p.name for p in PRETRAINED])
 def test_pretrained_evaluation_equals_its_record(path):
-    """The shipped record's 100-episode protocol output, bit for bit (the files must not change)."""
+    """The shipped record's 100-episode protocol output, bit for bit (the files must not change); the
+    HoldPitch records are of the legacy protocol, the task records say theirs (``"protocol"``)."""
     rec = json.loads(path.with_suffix(".json").read_text())
-    assert ev.evaluate(env_of(path), str(path), episodes=100, protocol="legacy")[0] == rec["eval_output"]
+    protocol = rec.get("protocol", "legacy")
+    assert ev.evaluate(env_of(path), str(path), episodes=100, protocol=protocol)[0] == rec["eval_output"]
 
 
 def test_legacy_protocol_reproduces_the_shipped_per_target_rows():

@@ -1,4 +1,4 @@
-"""Baseline controllers for the HoldPitch family, with one interface: ``reset(obs)`` then ``act(obs)``.
+"""Baseline controllers of the tasks, with one interface: ``reset(obs)`` then ``act(obs)``.
 
 * :class:`RandomPolicy` – uniform actions over the action box (seeded).
 * :class:`ConstantPolicy` – the constant mid action, 0 on every axis
