@@ -246,7 +246,14 @@ def test_the_shipped_policies_are_package_data():
     assert ag.PRETRAINED_DIR.parent == Path(ag.__file__).parent
     names = {p.name for p in PRETRAINED}
     assert names == {
-        f"ppo_{e}.zip" for e in ("HoldPitch-v0", "HoldPitchRandomFold-v0", "HoldPitchTension-v0")
+        f"ppo_{e}.zip"
+        for e in (
+            "HoldPitch-v0",
+            "HoldPitchRandomFold-v0",
+            "HoldPitchTension-v0",
+            "PitchLoudness-v0",
+            "SafePhonation-v0",
+        )
     }
     env = gym.make(HOLD)
     assert make_policy("pretrained", env).name == "ppo_HoldPitch-v0.zip"

@@ -38,18 +38,34 @@ def test_fair_protocol_episodes_are_distinct_and_in_range(env_id):
     eps = [ev.episode_options(cfg, j) for j in range(30)]
     seeds = [s for s, _ in eps]
     assert seeds == list(range(ev.EVAL_SEED0, ev.EVAL_SEED0 + 30))
+    mfdr = ev.has_mfdr_target(cfg)
     keys = ("target", "p_lungs", "gap") + (("tension",) if cfg.tension else ())
     for k in keys:
         vals = [o[k] for _, o in eps]
+        if mfdr and k == "target":
+            # (F0, MFDR) pairs drawn with replacement from the measured pool (thousands of pairs)
+            assert len(set(vals)) >= len(vals) - 2, k
+            continue
         assert len(set(vals)) == len(vals), k  # every episode distinct
+    if mfdr:
+        from vf_gym.envs.tasks import voice_map
+
+        pool = voice_map.load()
+        safe = cfg.task == "safe_phonation"
+        pairs = {
+            (float(pool.f0[k]), float(pool.mfdr[k])) for k in voice_map.targets_pool(cfg, 100.0, 105.0, safe)
+        }
     for _, o in eps:
-        lo, hi = cfg.target_band(o["f1"])
-        assert lo <= o["target"] <= hi
+        if mfdr:
+            assert (o["target"], o["mfdr_target"]) in pairs
+        else:
+            lo, hi = cfg.target_band(o["f1"])
+            assert lo <= o["target"] <= hi
         assert ev.INIT_P_LUNGS_PA[0] <= o["p_lungs"] <= ev.INIT_P_LUNGS_PA[1]
         assert ev.INIT_GAP_M[0] <= o["gap"] <= ev.INIT_GAP_M[1]
     # the targets cover the band, not a grid: the 30 draws spread over more than 10 cells
     pos = [ev.band_position(cfg, o) for _, o in eps]
-    assert len({int(p * 10) for p in pos}) >= 7
+    assert len({min(max(int(p * 10), 0), 9) for p in pos}) >= 7
     # tuning seeds are other episodes
     tune = [ev.episode_options(cfg, j, seed0=ev.TUNE_SEED0)[1]["target"] for j in range(30)]
     assert not set(tune) & {o["target"] for _, o in eps}

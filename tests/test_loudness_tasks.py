@@ -75,7 +75,7 @@ def test_targets_are_measured_pairs_inside_the_action_box(env_id, kw):
 
 def test_defaults_and_the_threshold():
     pl, sp = gym.make(PL).unwrapped.cfg, gym.make(SP).unwrapped.cfg
-    assert pl.tension and sp.tension and pl.w_mfdr == 1.0 and sp.w_safety == 1.0 and pl.w_safety == 0.0
+    assert pl.tension and sp.tension and pl.w_mfdr == 1.0 and sp.w_safety == 3.0 and pl.w_safety == 0.0
     assert pl.sigma_threshold == sp.sigma_threshold == voice_map.SIGMA_THRESHOLD_PA
     assert gym.make(SP, sigma_threshold=2500.0).unwrapped.cfg.sigma_threshold == 2500.0
 
@@ -117,7 +117,7 @@ def test_reward_is_the_sum_of_the_task_terms_and_safety_is_the_excess():
     assert r == pytest.approx(sum(info["reward_" + n] for n in terms))
     excess = info["sigma_max_pa"] / 2000.0
     assert excess > 1.0
-    assert info["reward_safety"] == pytest.approx(-min(excess - 1.0, 4.0))
+    assert info["reward_safety"] == pytest.approx(-3.0 * min(excess - 1.0, 4.0))
     mfdr_err = abs(np.log2(info["mfdr_lps2"] / 800.0))
     assert info["reward_mfdr"] == pytest.approx(-min(mfdr_err, 2.0))
 

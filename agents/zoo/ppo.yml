@@ -31,3 +31,12 @@ vf_gym/HoldPitchRandomFold-v0:
 vf_gym/HoldPitchTension-v0:
   <<: *default
   n_timesteps: !!float 3e6
+
+# the shipped policies of these two trained 1.5e6 steps (agents/README.md)
+vf_gym/PitchLoudness-v0:
+  <<: *default
+  n_timesteps: !!float 1.5e6
+
+vf_gym/SafePhonation-v0:
+  <<: *default
+  n_timesteps: !!float 1.5e6

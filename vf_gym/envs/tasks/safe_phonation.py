@@ -28,7 +28,9 @@ TASK = register_task(
         name="safe_phonation",
         observation=PITCH_LOUDNESS_OBSERVATION + ("sigma_excess",),
         rewards=PITCH_LOUDNESS_REWARDS + ("safety",),
-        defaults={**PITCH_LOUDNESS_DEFAULTS, "w_safety": 1.0},
+        # w_safety 3, tuned (20 held-out episodes, one seed each): PPO trained with 1 kept sigma_max over the
+        # threshold 14.9 % of the phonating time, with 3 0.04 %, with 10 0 % at a worse pitch error
+        defaults={**PITCH_LOUDNESS_DEFAULTS, "w_safety": 3.0},
         draw_targets=draw_safe_targets,
         ids={"vf_gym/SafePhonation-v0": {}},
         entry_point="vf_gym.envs.tasks.safe_phonation:SafePhonationEnv",
@@ -85,7 +87,7 @@ class SafePhonationEnv(VoiceEnv):
     PitchLoudness-v0's (pitch + irregular + rest + action + air + mfdr, same
     weights) plus
 
-    * safety = −``w_safety`` (1) × min(max(σ_max / ``sigma_threshold`` − 1, 0), 4),
+    * safety = −``w_safety`` (3) × min(max(σ_max / ``sigma_threshold`` − 1, 0), 4),
 
     in ``info["reward_safety"]``; ``info["sigma_max_pa"]`` is σ_max [Pa].
 
@@ -107,7 +109,7 @@ class SafePhonationEnv(VoiceEnv):
 
     As PitchLoudness-v0, plus ``sigma_threshold`` [Pa] (default 2000; the
     map's σ_max spans 0–4.4 kPa) and ``w_safety``; this task sets
-    ``tension=True``, ``w_mfdr=1``, ``w_safety=1`` and ``sigma_threshold=2000``
+    ``tension=True``, ``w_mfdr=1``, ``w_safety=3`` and ``sigma_threshold=2000``
     (:data:`vf_gym.envs.tasks.voice_map.SIGMA_THRESHOLD_PA`).
 
     ## Version History
