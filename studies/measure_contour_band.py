@@ -13,7 +13,8 @@ Everything runs through the env itself (``gymnasium.make_vec``, f1/f2 = 100/105 
   the points of the high-frequency branch at narrow gaps are listed apart) and, per gap, the regular
   pressure interval.
 * **map**: F0 at the operating point (``GAP_OP``, P = ``p_op(s)``) over a fine tension grid, the
-  feedforward map of the contour baseline.
+  feedforward map of the contour baseline (printed also as the table of F0 / (f1 s) every 0.1 in s
+  that :data:`vf_gym.agents.baselines.CONTOUR_MAP_RATIO` holds).
 * **step response**: from the operating point at s_a (held 0.6 s), the tension action jumps to s_b (the
   pressure follows ``p_op``); printed: F0 per step after the jump, and the steps until F0 is within
   ``TOL_CENTS`` of its final value and stays there (the final value: the median of steps 20-30 after the
@@ -150,6 +151,10 @@ def f0_map(tensions) -> None:
             f"  s={s:5.3f} P={float(p_op(s)):6.0f} Pa F0={f:7.2f} Hz F0/(f1 s)={f / (100 * s):.4f}"
             + ("" if r else " NOT regular")
         )
+    every = tensions[np.isclose(np.round(tensions * 10) / 10, tensions)]
+    sel = np.isin(tensions, every)
+    print(f"  table (vf_gym.agents.baselines.CONTOUR_MAP_RATIO, s = {every[0]}..{every[-1]} by 0.1):")
+    print("  (" + ", ".join(f"{r:.4f}" for r in (f0m / (100.0 * tensions))[sel]) + ")")
     good = ok
     c = np.polyfit(np.log(tensions[good]), np.log(f0m[good]), 1)
     fit = np.exp(np.polyval(c, np.log(tensions[good])))

@@ -155,6 +155,99 @@ class ScriptedPressureController:
         return np.asarray([self.u, self.gap_action], dtype=np.float32)
 
 
+#: F0 / (f1 s) at the contour follower's operating point (half-gap 0.3 mm, P = min(700 Pa s², 2400 Pa)) for
+#: s = 0.8, 0.9, ..., 2.4, measured by ``studies/measure_contour_band.py`` (its "table" line)
+CONTOUR_MAP_S = tuple(round(0.8 + 0.1 * k, 1) for k in range(17))
+CONTOUR_MAP_RATIO = (
+    1.0192,
+    1.0310,
+    1.0393,
+    1.0453,
+    1.0497,
+    1.0531,
+    1.0557,
+    1.0579,
+    1.0596,
+    1.0611,
+    1.0624,
+    1.0610,
+    1.0569,
+    1.0533,
+    1.0501,
+    1.0472,
+    1.0448,
+)
+
+
+@dataclass
+class ContourFollower:
+    """Tension feedforward from the measured F0(tension) map plus integral feedback, for FollowContour-v0.
+
+    Every step, from the observation (features by name, ``index`` maps a name to its column):
+
+    * the aim: the next step's target ``target × 2^(slope × dt)`` (features ``target``,
+      ``target_slope``), advanced by ``ahead`` (0.5) steps more along the slope (the F0 measure, a mean
+      over the last periods, lags the fold);
+    * feedforward: the tension s_ff at which the operating point's F0 is the aim, by inverting
+      f1 s × ``CONTOUR_MAP_RATIO`` (``studies/measure_contour_band.py``);
+    * integral feedback on the pitch error e [semitones] (feature ``pitch_error`` × 12, clipped to
+      ±``e_clip`` = 2 so that the acquisition after a reset does not wind it up), while phonating:
+      I ← I + ``k_i`` e, and s = s_ff × 2^(−I/12);
+    * the tension lag (time constant ``t_tension``) is undone for one step: the command is
+      s_now + (s − s_now) / (1 − exp(−dt / t_tension)) from the observed current tension s_now,
+      clipped to the tension range;
+    * pressure and gap at the operating point: P = min(``p_tension`` s², 2400 Pa) (the onset pressure
+      rises with tension), half-gap ``gap_tension_m`` (0.3 mm).
+    """
+
+    index: dict
+    f1: float = 100.0
+    dt: float = 0.02
+    t_tension: float = 0.01
+    k_i: float = 0.2
+    e_clip: float = 2.0
+    ahead: float = 0.5
+    p_tension: float = 700.0
+    gap_tension_m: float = 0.3e-3
+    p_range: tuple = (0.0, 2500.0)
+    gap_range: tuple = (0.18e-3, 0.6e-3)
+    tension_range: tuple = (0.8, 2.4)
+    name: str = "scripted"
+
+    def __post_init__(self) -> None:
+        s = np.asarray(CONTOUR_MAP_S)
+        self._s = s
+        self._f0 = self.f1 * s * np.asarray(CONTOUR_MAP_RATIO)
+        self._alpha = 1.0 - float(np.exp(-self.dt / self.t_tension)) if self.t_tension > 0.0 else 1.0
+
+    def reset(self, obs) -> None:
+        self.i = 0.0
+
+    def _tension(self, v: float) -> float:
+        lo, hi = self.tension_range
+        return lo + (v + 1.0) * 0.5 * (hi - lo)
+
+    def act(self, obs) -> np.ndarray:
+        obs = np.asarray(obs, dtype=np.float64)
+        ix = self.index
+        target = 100.0 * 2.0 ** obs[ix["target"]]
+        slope = obs[ix["target_slope"]]  # octaves/s
+        aim = target * 2.0 ** ((1.0 + self.ahead) * slope * self.dt)
+        if obs[ix["phonating"]] > 0.5:
+            e = float(np.clip(12.0 * obs[ix["pitch_error"]], -self.e_clip, self.e_clip))
+            self.i += self.k_i * e
+        s_ff = float(np.interp(aim, self._f0, self._s))
+        s = s_ff * 2.0 ** (-self.i / 12.0)
+        s_now = self._tension(obs[ix["tension"]])
+        cmd = float(np.clip(s_now + (s - s_now) / self._alpha, *self.tension_range))
+        p = min(self.p_tension * s * s, 2400.0)
+        n = ScriptedPressureController._norm
+        return np.asarray(
+            [n(p, self.p_range), n(self.gap_tension_m, self.gap_range), n(cmd, self.tension_range)],
+            dtype=np.float32,
+        )
+
+
 def _check_constants(constants: dict) -> dict:
     if not isinstance(constants, dict):
         raise ValueError(f"constants = {constants!r} is not a dict; expected keys among {', '.join(TUNABLE)}")
