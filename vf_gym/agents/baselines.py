@@ -4,6 +4,9 @@
 * :class:`ConstantPolicy` – the constant mid action, 0 on every axis
   (HoldPitch-v0: 1250 Pa and a half-gap of 0.39 mm; tension 1.6 with the
   tension variant).
+* :class:`ContourFollower` – the scripted baseline of ``FollowContour-v0`` (an env whose
+  observation has the ``target_slope`` feature and the tension action): tension feedforward from the
+  measured F0(tension) map plus integral feedback on the pitch error (see its docstring).
 * :class:`ScriptedPressureController` – a feedback controller on pressure:
 
   - the gap is held at ``gap_action`` (default +0.5, a half-gap of 0.495 mm
@@ -46,7 +49,9 @@ import numpy as np
 __all__ = [
     "BASELINES",
     "TUNABLE",
+    "CONTOUR_MAP_RATIO",
     "ConstantPolicy",
+    "ContourFollower",
     "RandomPolicy",
     "ScriptedPressureController",
     "load_constants",
@@ -200,6 +205,9 @@ class ContourFollower:
       rises with tension), half-gap ``gap_tension_m`` (0.3 mm).
     """
 
+    #: the observed features it reads
+    FEATURES = ("pitch_error", "phonating", "target", "target_slope", "tension")
+
     index: dict
     f1: float = 100.0
     dt: float = 0.02
@@ -287,6 +295,19 @@ def make_baseline(name: str, env, seed: int = 0, constants: dict | None = None):
         return ConstantPolicy(env.action_space)
     if name == "scripted":
         cfg = env.unwrapped.cfg
+        names = tuple(env.unwrapped.feature_names)
+        if "target_slope" in names and cfg.tension:  # a moving target (FollowContour-v0)
+            if constants:
+                raise ValueError("constants are for the pressure controller; the contour follower has none")
+            return ContourFollower(
+                index={n: names.index(n) for n in ContourFollower.FEATURES},
+                f1=cfg.f1,
+                dt=cfg.control_dt,
+                t_tension=cfg.t_tension,
+                p_range=tuple(cfg.p_range),
+                gap_range=tuple(cfg.gap_range),
+                tension_range=tuple(cfg.tension_range),
+            )
         kw = _check_constants(constants) if constants else {}
         if "half_gap_m" in kw:
             g = kw.pop("half_gap_m")

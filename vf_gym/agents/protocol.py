@@ -2,7 +2,9 @@
 
 Two protocols share the seeds, the horizon and the metrics (``protocol=``):
 
-* ``"fair"`` (the default): every episode is distinct.  Episode j draws from
+* ``"fair"`` (the default): every episode is distinct.  For a task whose target
+  moves (FollowContour-v0) no target is passed: the env draws its contour
+  from the episode's seed, and ``targets="edge"`` is refused.  Episode j draws from
   ``default_rng(seed0 + j)`` (``seed0`` = ``EVAL_SEED0`` = 10 000, the
   held-out seeds): for envs with ``randomize_tuning`` first f1 and f2/f1 (as
   in the legacy protocol), then the target log-uniformly over the fold's
@@ -51,10 +53,12 @@ Both protocols
 * Metrics pool every control step after the first ``SKIP_S`` = 0.1 s of each
   episode (steps k with k · control_dt > 0.1 s):
 
-  - ``median_abs_cents``, ``p90_abs_cents``: |1200 log2(F0 / target)| with
-    F0 the env's measured ``info["f0_hz"]``; a silent step (not phonating)
-    counts as ``SILENT_CENTS`` = 1200 cents (an octave), which also caps
-    every error;
+  - ``median_abs_cents``, ``p90_abs_cents``, ``rms_abs_cents`` (the root mean
+    square): |1200 log2(F0 / target)| with F0 the env's measured
+    ``info["f0_hz"]`` and the target that of the step (``info["target_hz"]``,
+    which moves along a contour in FollowContour-v0); a silent step (not
+    phonating) counts as ``SILENT_CENTS`` = 1200 cents (an octave), which
+    also caps every error;
   - ``frac_within_20_cents``: fraction of steps with |error| ≤ 20 cents;
   - ``frac_nonregular``: fraction of steps phonating in a non-regular regime
     (``info["regime"]`` not ``"regular"``);
@@ -116,6 +120,8 @@ JSON_KEYS = (
     "mean_sigma_max_pa",
     "episodes",
 )
+#: the keys ``evaluate.py --json`` adds for a task whose target moves (FollowContour-v0)
+MOVING_TARGET_KEYS = ("rms_abs_cents",)
 #: the keys :func:`settling_metrics` adds in the target-schedule mode
 SCHEDULE_KEYS = (
     "target_steps",
@@ -178,6 +184,10 @@ def episode_options(
         raise ValueError(f"protocol = {protocol!r} is unknown; expected one of {', '.join(PROTOCOLS)}")
     if targets not in TARGET_MODES:
         raise ValueError(f"targets = {targets!r} is unknown; expected one of {', '.join(TARGET_MODES)}")
+    if protocol == "legacy" and cfg.task_spec.moving_target:
+        raise ValueError(
+            f"protocol = 'legacy' is HoldPitch's target grid; the task {cfg.task!r} moves its target"
+        )
     seed = seed0 + j
     rng = np.random.default_rng(seed)
     f1, f2 = _fold(cfg, rng, tuning_scale, ratio, f1)
@@ -192,6 +202,10 @@ def episode_options(
     u = float(rng.uniform())  # drawn in both modes, so the operating point is the same draw
     target = edge_target(lo, hi, j) if targets == "edge" else _log_interp(lo, hi, u)
     opts = {"target": target, "f1": f1, "f2": f2}
+    if cfg.task_spec.moving_target:  # the env draws its own target process from the seed
+        if targets == "edge":
+            raise ValueError(f"targets = 'edge' needs a constant target; the task {cfg.task!r} moves it")
+        del opts["target"]
     for _ in range(redraw + 1):
         p = float(rng.uniform(*INIT_P_LUNGS_PA))
         g = float(rng.uniform(*INIT_GAP_M))
@@ -296,7 +310,7 @@ def run_episode(env, policy, seed: int, options: dict, record_area: bool = False
     """
     obs, info = env.reset(seed=seed, options=options)
     policy.reset(obs)
-    log = EpisodeLog(options["target"], options["f1"], options["f2"])
+    log = EpisodeLog(options.get("target", info["target_hz"]), options["f1"], options["f2"])
     dt = env.unwrapped.cfg.control_dt
     horizon = env.spec.max_episode_steps if env.spec and env.spec.max_episode_steps else 250
     area = []
@@ -324,7 +338,7 @@ def run_episode(env, policy, seed: int, options: dict, record_area: bool = False
         k += 1
         log.t.append(k * dt)
         log.f0.append(0.0)
-        log.target_t.append(log.target_t[-1] if log.target_t else options["target"])
+        log.target_t.append(log.target_t[-1] if log.target_t else log.target)
         log.phon.append(False)
         log.regular.append(False)
         log.sigma.append(0.0)
@@ -358,6 +372,7 @@ def step_metrics(logs: list[EpisodeLog], skip_s: float = SKIP_S) -> dict:
     sg = np.concatenate(sig)
     return {
         "median_abs_cents": float(np.median(c)),
+        "rms_abs_cents": float(np.sqrt(np.mean(c**2))),
         "p90_abs_cents": float(np.percentile(c, 90)),
         "frac_within_20_cents": float(np.mean(c <= WITHIN_CENTS)),
         "frac_nonregular": float(np.mean(ph & ~rg)),
@@ -458,7 +473,7 @@ def evaluate(
             seed0=seed0,
         )
         log = run_episode(env, policy, s, opts)
-        log.band_pos = band_position(cfg, opts)
+        log.band_pos = band_position(cfg, {**opts, "target": log.target})
         log.redraws = redraws
         logs.append(log)
     env.close()

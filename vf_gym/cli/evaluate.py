@@ -22,7 +22,8 @@ keys added to the ``--json`` object.
 
 ``--json`` prints one JSON object with exactly the keys median_abs_cents,
 p90_abs_cents, frac_within_20_cents, frac_nonregular, frac_silent,
-mean_sigma_max_pa and episodes; ``--out FILE`` writes a fuller record (per
+mean_sigma_max_pa and episodes (and rms_abs_cents for an env whose target
+moves, FollowContour-v0); ``--out FILE`` writes a fuller record (per
 target rows, terminations, mean return, wall time).
 
 A policy that cannot run on the env (a missing file, an unknown name, a file
@@ -46,6 +47,7 @@ from vf_gym.agents.baselines import load_constants, make_baseline
 from vf_gym.agents.policy import POLICY_NAMES
 from vf_gym.agents.protocol import (
     JSON_KEYS,
+    MOVING_TARGET_KEYS,
     PROTOCOLS,
     SCHEDULE_KEYS,
     TARGET_MODES,
@@ -53,6 +55,7 @@ from vf_gym.agents.protocol import (
     per_target_rows,
     settling_metrics,
 )
+from vf_gym.envs.tasks import TASKS
 
 PROG = "evaluate.py"
 
@@ -201,6 +204,8 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     wall = time.perf_counter() - t0
     keys = JSON_KEYS
+    if TASKS[gym.spec(a.env).kwargs.get("task", "hold_pitch")].moving_target:
+        keys = JSON_KEYS + MOVING_TARGET_KEYS
     if a.schedule_every:
         metrics.update(
             settling_metrics(logs, gym.spec(a.env).kwargs.get("control_dt", 0.02), a.schedule_every)
