@@ -16,6 +16,13 @@ absolute pitch error over the last 50 steps is reported for the controller
 and for the constant action (0, 0) (1250 Pa, 0.39 mm); "hit" means within
 0.25 semitone (25 cents) and regular.
 
+For ``FollowContour-v0`` (``--id vf_gym/FollowContour-v0``, default 20 episodes here too) the
+constant mid action and the scripted contour follower (tension feedforward from the measured F0(tension)
+map and integral feedback, :class:`vf_gym.agents.baselines.ContourFollower`) run episodes of the fair
+protocol of ``agents/evaluate.py`` (held-out seeds, random initial operating point, the whole 5 s
+horizon); printed: the protocol metrics over all steps after the first 0.1 s, and per contour family
+(``--pretrained`` adds the shipped PPO policy).
+
 For ``HoldPitchTension-v0`` the feedback acts on tension instead:
 a_s <- clip(a_s - 0.03 e, -1, 1) (while phonating), P = min(700 Pa x s^2,
 2400 Pa) to stay above the onset that rises with tension, gap 0.3 mm.
@@ -110,14 +117,60 @@ def gap_scan(targets=(97.0, 101.0, 105.0), gaps=(0.18, 0.24, 0.3, 0.4, 0.5, 0.6)
         print(line)
 
 
+def contour_check(
+    env_id: str = "vf_gym/FollowContour-v0", episodes: int = 30, policies=("constant", "scripted")
+) -> dict:
+    """The constant mid action and the scripted contour follower (``make_baseline("scripted")``,
+    :class:`vf_gym.agents.baselines.ContourFollower`), or other ``policies`` (``pretrained``: the shipped
+    PPO), on ``episodes`` episodes of the fair protocol (the held-out seeds of ``agents/evaluate.py``):
+    the protocol metrics, overall and per contour family."""
+    from vf_gym.agents import protocol as ev
+    from vf_gym.agents.policy import make_policy
+    from vf_gym.envs.tasks import contours
+    from vf_gym.envs.tasks.follow_contour import MAX_EPISODE_STEPS
+
+    env = gym.make(env_id)
+    cfg = env.unwrapped.cfg
+    res = {}
+    for name in policies:
+        policy = make_policy(name, env)
+        logs, families = [], []
+        for j in range(episodes):
+            seed, opts, _ = ev.feasible_episode(env, j)
+            logs.append(ev.run_episode(env, policy, seed, opts))
+            # the family: the env's first draw from the episode's generator is its contour (fixed tuning)
+            band = contours.contour_band(opts["f1"], cfg.tension_range)
+            families.append(
+                contours.draw(np.random.default_rng(seed), MAX_EPISODE_STEPS + 2, cfg.control_dt, band)[0]
+            )
+        res[name] = {"all": ev.step_metrics(logs) | ev.moving_target_metrics(logs)}
+        for fam in contours.FAMILIES:
+            sub = [lg for lg, f in zip(logs, families) if f == fam]
+            if sub:
+                res[name][fam] = ev.step_metrics(sub) | ev.moving_target_metrics(sub)
+    return res
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--episodes", type=int, default=20)
     ap.add_argument("--id", default="vf_gym/HoldPitch-v0")
+    ap.add_argument("--pretrained", action="store_true", help="FollowContour-v0: also the shipped PPO policy")
     ap.add_argument("--gap-scan", action="store_true", help="mean reward of the controller per fixed gap")
     args = ap.parse_args()
     if args.gap_scan:
         gap_scan()
+        return
+    if args.id == "vf_gym/FollowContour-v0":
+        policies = ("constant", "scripted") + (("pretrained",) if args.pretrained else ())
+        for policy, rows in contour_check(args.id, args.episodes, policies).items():
+            for fam, m in rows.items():
+                print(
+                    f"{args.id} {policy:10s} {fam:10s} ({m['episodes']:2d} episodes): "
+                    f"median {m['median_abs_cents']:6.1f} c, RMS {m['rms_abs_cents']:6.1f} c, "
+                    f"p90 {m['p90_abs_cents']:6.1f} c, within 20 c {100 * m['frac_within_20_cents']:5.1f} %, "
+                    f"non-regular {100 * m['frac_nonregular']:.2f} %, silent {100 * m['frac_silent']:.2f} %"
+                )
         return
     res = check(args.id, args.episodes)
     for k, v in res.items():

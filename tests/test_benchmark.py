@@ -38,15 +38,20 @@ def test_fair_protocol_episodes_are_distinct_and_in_range(env_id):
     eps = [ev.episode_options(cfg, j) for j in range(30)]
     seeds = [s for s, _ in eps]
     assert seeds == list(range(ev.EVAL_SEED0, ev.EVAL_SEED0 + 30))
-    keys = ("target", "p_lungs", "gap") + (("tension",) if cfg.tension else ())
+    moving = cfg.task_spec.moving_target  # (FollowContour-v0: the env draws its contour from the seed)
+    keys = ("p_lungs", "gap") + (("tension",) if cfg.tension else ()) + (() if moving else ("target",))
     for k in keys:
         vals = [o[k] for _, o in eps]
         assert len(set(vals)) == len(vals), k  # every episode distinct
     for _, o in eps:
-        lo, hi = cfg.target_band(o["f1"])
-        assert lo <= o["target"] <= hi
+        assert ("target" in o) != moving
         assert ev.INIT_P_LUNGS_PA[0] <= o["p_lungs"] <= ev.INIT_P_LUNGS_PA[1]
         assert ev.INIT_GAP_M[0] <= o["gap"] <= ev.INIT_GAP_M[1]
+    if moving:
+        return
+    for _, o in eps:
+        lo, hi = cfg.target_band(o["f1"])
+        assert lo <= o["target"] <= hi
     # the targets cover the band, not a grid: the 30 draws spread over more than 10 cells
     pos = [ev.band_position(cfg, o) for _, o in eps]
     assert len({int(p * 10) for p in pos}) >= 7

@@ -53,12 +53,12 @@ Both protocols
 * Metrics pool every control step after the first ``SKIP_S`` = 0.1 s of each
   episode (steps k with k · control_dt > 0.1 s):
 
-  - ``median_abs_cents``, ``p90_abs_cents``, ``rms_abs_cents`` (the root mean
-    square): |1200 log2(F0 / target)| with F0 the env's measured
-    ``info["f0_hz"]`` and the target that of the step (``info["target_hz"]``,
-    which moves along a contour in FollowContour-v0); a silent step (not
-    phonating) counts as ``SILENT_CENTS`` = 1200 cents (an octave), which
-    also caps every error;
+  - ``median_abs_cents``, ``p90_abs_cents`` (and, for a task whose target
+    moves, FollowContour-v0, ``rms_abs_cents``, the root mean square,
+    :func:`moving_target_metrics`): |1200 log2(F0 / target)| with F0 the env's
+    measured ``info["f0_hz"]`` and the target that of the step
+    (``info["target_hz"]``); a silent step (not phonating) counts as
+    ``SILENT_CENTS`` = 1200 cents (an octave), which also caps every error;
   - ``frac_within_20_cents``: fraction of steps with |error| ≤ 20 cents;
   - ``frac_nonregular``: fraction of steps phonating in a non-regular regime
     (``info["regime"]`` not ``"regular"``);
@@ -351,17 +351,30 @@ def _area_trace(u):
     return u.last_area_trace()
 
 
+def _abs_cents(lg: EpisodeLog, m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """|error| [cents] of the steps ``m`` of ``lg`` (silent: SILENT_CENTS, also the cap), and phonating."""
+    f0 = np.asarray(lg.f0)[m]
+    tg = np.asarray(lg.target_t)[m]
+    ph = np.asarray(lg.phon)[m] & (f0 > 0)
+    c = np.full(f0.shape, SILENT_CENTS)
+    c[ph] = np.minimum(np.abs(1200.0 * np.log2(f0[ph] / tg[ph])), SILENT_CENTS)
+    return c, ph
+
+
+def moving_target_metrics(logs: list[EpisodeLog], skip_s: float = SKIP_S) -> dict:
+    """The metrics :func:`evaluate` adds for a task whose target moves (:data:`MOVING_TARGET_KEYS`): the
+    root mean square of the |error| [cents] of :func:`step_metrics`, over the same steps."""
+    c = np.concatenate([_abs_cents(lg, np.asarray(lg.t) > skip_s + 1e-9)[0] for lg in logs])
+    return {"rms_abs_cents": float(np.sqrt(np.mean(c**2)))}
+
+
 def step_metrics(logs: list[EpisodeLog], skip_s: float = SKIP_S) -> dict:
     """The protocol metrics over all steps after ``skip_s`` of every episode in ``logs``."""
     cents, phon, reg, sig = [], [], [], []
     for lg in logs:
         t = np.asarray(lg.t)
         m = t > skip_s + 1e-9
-        f0 = np.asarray(lg.f0)[m]
-        tg = np.asarray(lg.target_t)[m]
-        ph = np.asarray(lg.phon)[m] & (f0 > 0)
-        c = np.full(f0.shape, SILENT_CENTS)
-        c[ph] = np.minimum(np.abs(1200.0 * np.log2(f0[ph] / tg[ph])), SILENT_CENTS)
+        c, ph = _abs_cents(lg, m)
         cents.append(c)
         phon.append(ph)
         reg.append(np.asarray(lg.regular)[m])
@@ -372,7 +385,6 @@ def step_metrics(logs: list[EpisodeLog], skip_s: float = SKIP_S) -> dict:
     sg = np.concatenate(sig)
     return {
         "median_abs_cents": float(np.median(c)),
-        "rms_abs_cents": float(np.sqrt(np.mean(c**2))),
         "p90_abs_cents": float(np.percentile(c, 90)),
         "frac_within_20_cents": float(np.mean(c <= WITHIN_CENTS)),
         "frac_nonregular": float(np.mean(ph & ~rg)),
@@ -477,7 +489,10 @@ def evaluate(
         log.redraws = redraws
         logs.append(log)
     env.close()
-    return step_metrics(logs), logs
+    metrics = step_metrics(logs)
+    if cfg.task_spec.moving_target:
+        metrics.update(moving_target_metrics(logs))
+    return metrics, logs
 
 
 def per_target_rows(logs: list[EpisodeLog], protocol: str = "legacy", targets: str = "band") -> list[dict]:

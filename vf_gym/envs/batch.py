@@ -110,12 +110,9 @@ class FoldBatch:
         self.target_f0 = np.zeros((n, self.task.max_episode_steps + 2)) if self.task.moving_target else None
         self.wave_idx = np.linspace(0, self.n_rec - 2, cfg.n_wave).round().astype(np.int64)
         self.fold_cache: dict[tuple[float, float], tuple] = {}
-        self.plain_actions = not (
-            cfg.action_delay
-            or cfg.pressure_drift > 0.0
-            or cfg.target_schedule_every
-            or self.task.moving_target
-        )
+        # no delay, drift or schedule: the single env sets its action with set_action_one (which also moves
+        # a moving target)
+        self.plain_actions = not (cfg.action_delay or cfg.pressure_drift > 0.0 or cfg.target_schedule_every)
         self._views()
 
     def _views(self) -> None:
@@ -367,9 +364,19 @@ class FoldBatch:
                     )
 
     def set_action_one(self, action: np.ndarray) -> None:
-        """:meth:`set_actions` for a batch of one without delay, drift or schedule."""
+        """:meth:`set_actions` for a batch of one without delay, drift or schedule (the same numbers, with
+        scalar operations: the single env's per-step cost)."""
         self.act_one[:] = action
         self.ctrl_one[C.map_actions] = 1.0
+        if self.target_f0 is not None:  # the moving target of the next step, as in set_actions
+            tf = self.target_f0[0]
+            k = int(self.steps[0]) + 1
+            self.steps[0] = k
+            last = len(tf) - 1
+            j = min(k, last)
+            par = self.a["PAR"][0]
+            par[P.target] = tf[j]
+            par[P.target_next] = tf[min(j + 1, last)]
 
     def step(self, active) -> np.ndarray:
         """Run the core on ``active`` rows; returns the fatal status per row (0 = fine)."""
