@@ -39,7 +39,12 @@ def test_fair_protocol_episodes_are_distinct_and_in_range(env_id):
     seeds = [s for s, _ in eps]
     assert seeds == list(range(ev.EVAL_SEED0, ev.EVAL_SEED0 + 30))
     moving = cfg.task_spec.moving_target  # (FollowContour-v0: the env draws its contour from the seed)
-    keys = ("p_lungs", "gap") + (("tension",) if cfg.tension else ()) + (() if moving else ("target",))
+    # (PitchLoudness-v0, SafePhonation-v0: the (F0, MFDR) pairs come from a finite pool of measured ones,
+    # so two episodes may share a target)
+    pool = ev.has_mfdr_target(cfg)
+    keys = (
+        ("p_lungs", "gap") + (("tension",) if cfg.tension else ()) + (() if moving or pool else ("target",))
+    )
     for k in keys:
         vals = [o[k] for _, o in eps]
         assert len(set(vals)) == len(vals), k  # every episode distinct

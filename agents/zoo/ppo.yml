@@ -35,3 +35,9 @@ vf_gym/HoldPitchTension-v0:
 vf_gym/FollowContour-v0:
   <<: *default
   n_timesteps: !!float 2e6
+
+vf_gym/PitchLoudness-v0:
+  <<: *default
+
+vf_gym/SafePhonation-v0:
+  <<: *default
