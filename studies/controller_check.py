@@ -161,6 +161,34 @@ def gap_scan(targets=(97.0, 101.0, 105.0), gaps=(0.18, 0.24, 0.3, 0.4, 0.5, 0.6)
         print(line)
 
 
+def error_split(logs, big_cents: float = 100.0) -> dict:
+    """Where the squared pitch error of contour episodes lies (the protocol's scored steps, after 0.1 s):
+    the scored steps, those above ``big_cents``, and the share of the squared error on the steps whose
+    target differs from the previous step's (the target moves)."""
+    from vf_gym.agents import protocol as ev
+
+    err, moving = [], []
+    for lg in logs:
+        t = np.asarray(lg.t)
+        m = t > ev.SKIP_S + 1e-9
+        f0 = np.asarray(lg.f0)
+        tg = np.asarray(lg.target_t)
+        c = np.full(len(f0), ev.SILENT_CENTS)
+        ph = np.asarray(lg.phon) & (f0 > 0)
+        c[ph] = np.minimum(np.abs(1200.0 * np.log2(f0[ph] / tg[ph])), ev.SILENT_CENTS)
+        mv = np.concatenate([[False], np.diff(tg) != 0])
+        err.append(c[m])
+        moving.append(mv[m])
+    e, mv = np.concatenate(err), np.concatenate(moving)
+    sq = float(np.sum(e**2))
+    return {
+        "steps": len(e),
+        "steps_over_100_cents": int(np.sum(e > big_cents)),
+        "frac_moving_steps": float(np.mean(mv)),
+        "moving_share_of_squared_error": float(np.sum(e[mv] ** 2) / sq) if sq > 0 else 0.0,
+    }
+
+
 def contour_check(
     env_id: str = "vf_gym/FollowContour-v0", episodes: int = 30, policies=("constant", "scripted")
 ) -> dict:
@@ -187,7 +215,7 @@ def contour_check(
             families.append(
                 contours.draw(np.random.default_rng(seed), MAX_EPISODE_STEPS + 2, cfg.control_dt, band)[0]
             )
-        res[name] = {"all": ev.step_metrics(logs) | ev.moving_target_metrics(logs)}
+        res[name] = {"all": ev.step_metrics(logs) | ev.moving_target_metrics(logs) | error_split(logs)}
         for fam in contours.FAMILIES:
             sub = [lg for lg, f in zip(logs, families) if f == fam]
             if sub:
@@ -218,6 +246,12 @@ def main() -> None:
                     f"p90 {m['p90_abs_cents']:6.1f} c, within 20 c {100 * m['frac_within_20_cents']:5.1f} %, "
                     f"non-regular {100 * m['frac_nonregular']:.2f} %, silent {100 * m['frac_silent']:.2f} %"
                 )
+                if "steps" in m:
+                    print(
+                        f"    {m['steps_over_100_cents']} of {m['steps']} scored steps above 100 c; "
+                        f"the target moves on {100 * m['frac_moving_steps']:.0f} % of the steps, which carry "
+                        f"{100 * m['moving_share_of_squared_error']:.0f} % of the squared error"
+                    )
         return
     if has_mfdr_target(args.id):
         res = check_loudness(args.id, args.episodes, args.steps or 250)
