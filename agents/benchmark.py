@@ -1,7 +1,8 @@
 """Train and evaluate algorithms × tasks × seeds, one record per run; summarise with rliable.
 
     python agents/benchmark.py [run] --out runs/benchmark [--algos ppo,sac,td3,recurrentppo] \
-        [--envs vf_gym/HoldPitch-v0,...] [--seeds 5] [--steps 1000000] [--eval-episodes 100] \
+        [--envs vf_gym/HoldPitch-v0,...] [--seeds 5] [--steps ppo=200000,sac=3000,...] \
+        [--eval-episodes 50] \
         [--executor serial|process|dask] [--workers 2] [--scheduler HOST:PORT] [--quick]
     python agents/benchmark.py summarize runs/benchmark [--md FILE] [--figure FILE]
 
@@ -11,7 +12,9 @@ One run is (algorithm, task, seed): train ``--steps`` env steps from seed
 ``seed`` (SB3's ``set_random_seed`` and the env rows' seeds ``seed + i``),
 then evaluate the deterministic policy on the fair protocol
 (:mod:`vf_gym.agents.protocol`, ``--eval-episodes`` held-out episodes from
-seed 10 000).  The run's score is the fraction of time within ±20 cents
+seed 10 000).  ``--steps`` is one budget for every algorithm (``N``) or one
+per algorithm (``ppo=100000,sac=2000``; an algorithm not named keeps its
+default; ``N,sac=2000`` gives N to the others).  The run's score is the fraction of time within ±20 cents
 (``frac_within_20_cents``, in [0, 1]); the record keeps every protocol
 metric.  Algorithms (``ALGOS``, hyperparameters in ``HYPER``): PPO (the
 shipped ``PPOConfig`` of ``agents/train_ppo.py``: 16 rows of the native
@@ -47,6 +50,25 @@ the score over seeds with a 95 % stratified-bootstrap confidence interval
 tasks, a markdown table (``--md``) and a performance profile figure
 (``rliable.plot_utils.plot_performance_profiles``, ``--figure``).
 
+The default grid
+----------------
+4 algorithms × the 3 registered ids × seeds 0-4 = 60 runs, with the budgets
+``DEFAULT_STEPS`` (PPO 200 000 env steps, SAC 3 000, TD3 3 000,
+RecurrentPPO 8 192 = two rollouts) and 50 evaluation episodes per run.  The
+budgets are set by wall time, not by steps: each gives a run of about the
+same training time on this machine (tens of seconds on a shared core),
+because an off-policy env step costs one gradient step (SAC, TD3: 50-80
+steps/s on one torch thread) and a RecurrentPPO rollout of 4096 steps costs
+about 24 s, against PPO's 3 000-4 700 steps/s.  So the grid compares the
+algorithms at equal small compute, not at convergence: only PPO is
+trained far (the shipped PPO policies take 1-3 M steps).  Its wall time is
+in agents/README.md ("Benchmark"): about 1 h 30 min on one worker process
+of the shared 2-core machine, a little more than half that with
+``--executor process --workers 2`` on an idle one.  The full grid at
+``--steps 1000000 --eval-episodes 100`` is estimated there from the same
+measurements at 170-215 core-hours (3.5-4.5 days on 2 cores): SAC and TD3
+dominate it.
+
 ``--quick`` is the preset of the tests: 2 algorithms (ppo, sac), 1 task, 2
 seeds, tiny training (256 steps) and 2 evaluation episodes.
 """
@@ -65,9 +87,10 @@ from pathlib import Path
 import numpy as np
 
 ALGOS = ("ppo", "sac", "td3", "recurrentppo")
-DEFAULT_STEPS = 1_000_000
+#: the default grid's training budget per algorithm (env steps; see the module docstring for its wall time)
+DEFAULT_STEPS = {"ppo": 200_000, "sac": 3_000, "td3": 3_000, "recurrentppo": 8_192}
 DEFAULT_SEEDS = 5
-DEFAULT_EVAL_EPISODES = 100
+DEFAULT_EVAL_EPISODES = 50
 SCORE = "frac_within_20_cents"
 #: hyperparameters per algorithm; "n_envs" rows of the native vector env, the rest are SB3 arguments
 #: (``net_arch`` and ``log_std_init`` go to policy_kwargs, ``lr_final_frac`` is a linear decay of the
@@ -297,30 +320,56 @@ def run_one(t: dict) -> dict:
     return rec
 
 
+def parse_steps(text: str) -> dict:
+    """``--steps``: ``N`` (every algorithm), ``algo=N,...`` (the others keep DEFAULT_STEPS) or both,
+    ``N,algo=N`` (N for the algorithms not named).  Returns {algo: steps} over ALGOS."""
+    base, per = dict(DEFAULT_STEPS), {}
+    for item in _csv(text):
+        k, eq, v = item.rpartition("=")
+        try:
+            n = int(v.replace("_", ""))
+        except ValueError:
+            raise ValueError(f"--steps item {item!r}: expected N or algo=N with N an integer") from None
+        if not eq:
+            base = {a: n for a in ALGOS}
+        elif k.strip() in ALGOS:
+            per[k.strip()] = n
+        else:
+            raise ValueError(
+                f"--steps item {item!r}: algo {k!r} is unknown; expected one of {', '.join(ALGOS)}"
+            )
+    return {**base, **per}
+
+
 def make_tasks(
     out: str | Path,
     algos=ALGOS,
     envs=None,
     seeds: int | list = DEFAULT_SEEDS,
-    steps: int = DEFAULT_STEPS,
+    steps: int | dict | None = None,
     eval_episodes: int = DEFAULT_EVAL_EPISODES,
     hyper: dict | None = None,
 ) -> list[dict]:
-    """The grid's tasks, algorithm-major; ``hyper`` overrides HYPER entries per algorithm."""
+    """The grid's tasks, algorithm-major; ``steps`` is one budget for every algorithm or {algo: steps}
+    (missing algorithms: DEFAULT_STEPS); ``hyper`` overrides HYPER entries per algorithm."""
     from vf_gym.envs import ENV_IDS
 
     envs = list(envs or ENV_IDS)
     seeds = list(range(seeds)) if isinstance(seeds, int) else list(seeds)
+    if steps is None:
+        steps = {}
+    steps = {**DEFAULT_STEPS, **steps} if isinstance(steps, dict) else {a: steps for a in ALGOS}
     bad = [a for a in algos if a not in ALGOS]
     if bad:
         raise ValueError(f"algos {bad} are unknown; expected among {', '.join(ALGOS)}")
     bad = [e for e in envs if e not in ENV_IDS]
     if bad:
         raise ValueError(f"envs {bad} are not registered vf_gym ids; expected among {', '.join(ENV_IDS)}")
-    if steps < 1 or eval_episodes < 1 or not seeds:
+    low = {a: steps[a] for a in algos if steps[a] < 1}
+    if low or eval_episodes < 1 or not seeds:
         raise ValueError(
-            f"steps = {steps}, eval_episodes = {eval_episodes}, seeds = {seeds}: expected steps >= 1, "
-            "eval_episodes >= 1 and at least one seed"
+            f"steps = {low or steps}, eval_episodes = {eval_episodes}, seeds = {seeds}: expected steps >= 1 "
+            "for every algorithm, eval_episodes >= 1 and at least one seed"
         )
     tasks = []
     for a in algos:
@@ -332,7 +381,7 @@ def make_tasks(
                         "algo": a,
                         "env": e,
                         "seed": int(s),
-                        "steps": int(steps),
+                        "steps": int(steps[a]),
                         "eval_episodes": int(eval_episodes),
                         "hyper": hp,
                         "out": str(out),
@@ -540,7 +589,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--algos", type=_csv, default=None, help=f"comma-separated, among {','.join(ALGOS)}")
     p.add_argument("--envs", type=_csv, default=None, help="comma-separated ids (default: every ENV_IDS)")
     p.add_argument("--seeds", type=int, default=None, help=f"seeds 0..N-1 (default {DEFAULT_SEEDS})")
-    p.add_argument("--steps", type=int, default=None, help=f"training env steps (default {DEFAULT_STEPS})")
+    p.add_argument(
+        "--steps",
+        default=None,
+        help="training env steps: N, or per algorithm algo=N,... (unnamed ones keep the default), or "
+        "N,algo=N (default " + ",".join(f"{k}={v}" for k, v in DEFAULT_STEPS.items()) + ")",
+    )
     p.add_argument("--eval-episodes", type=int, default=None, help=f"default {DEFAULT_EVAL_EPISODES}")
     p.add_argument("--executor", choices=("serial", "process", "dask"), default="serial")
     p.add_argument("--workers", type=int, default=None, help="process pool size (default: every core)")
@@ -555,8 +609,10 @@ def main(argv: list[str] | None = None) -> int:
             algos=a.algos or q.get("algos", ALGOS),
             envs=a.envs or q.get("envs"),
             seeds=a.seeds if a.seeds is not None else q.get("seeds", DEFAULT_SEEDS),
-            steps=a.steps if a.steps is not None else q.get("steps", DEFAULT_STEPS),
-            eval_episodes=a.eval_episodes if a.eval_episodes is not None else q.get("eval_episodes", 100),
+            steps=parse_steps(a.steps) if a.steps is not None else q.get("steps", DEFAULT_STEPS),
+            eval_episodes=a.eval_episodes
+            if a.eval_episodes is not None
+            else q.get("eval_episodes", DEFAULT_EVAL_EPISODES),
             hyper=q.get("hyper"),
         )
         if a.executor == "dask" and not a.scheduler:

@@ -304,9 +304,26 @@ def test_summary_iqm_and_interval_from_records(tmp_path):
 
 
 def test_benchmark_cli_errors(capsys):
-    for bad in (["--algos", "dqn"], ["--envs", "vf_gym/Nope-v0"], ["--executor", "dask"], ["--steps", "0"]):
+    for bad in (
+        ["--algos", "dqn"],
+        ["--envs", "vf_gym/Nope-v0"],
+        ["--executor", "dask"],
+        ["--steps", "0"],
+        ["--steps", "ppo=100,sac=0"],
+        ["--steps", "dqn=100"],
+        ["--steps", "ppo=lots"],
+    ):
         with pytest.raises(SystemExit) as e:
             bm.main(["--quick", "--out", "/nonexistent/never", *bad])
         assert e.value.code == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and err[0].startswith("benchmark.py: error: "), err
+
+
+def test_steps_per_algorithm_reach_the_tasks(tmp_path):
+    assert bm.parse_steps("5000") == {a: 5000 for a in bm.ALGOS}
+    assert bm.parse_steps("ppo=300_000,sac=4000") == {**bm.DEFAULT_STEPS, "ppo": 300_000, "sac": 4000}
+    assert bm.parse_steps("7000,td3=3000") == {**{a: 7000 for a in bm.ALGOS}, "td3": 3000}
+    tasks = bm.make_tasks(tmp_path, envs=(HOLD,), seeds=1, steps={"ppo": 123, "sac": 45})
+    assert {t["algo"]: t["steps"] for t in tasks} == {**bm.DEFAULT_STEPS, "ppo": 123, "sac": 45}
+    assert {t["steps"] for t in bm.make_tasks(tmp_path, envs=(HOLD,), seeds=1, steps=77)} == {77}
