@@ -1,7 +1,7 @@
 """Train and evaluate algorithms × tasks × seeds, one record per run; summarise with rliable.
 
     python agents/benchmark.py [run] --out runs/benchmark [--algos ppo,sac,td3,recurrentppo] \
-        [--envs vf_gym/HoldPitch-v0,...] [--seeds 5] [--steps ppo=200000,sac=3000,...] \
+        [--envs vf_gym/HoldPitch-v0,...] [--seeds 5] [--steps ppo=200000,sac=2000,...] \
         [--eval-episodes 50] \
         [--executor serial|process|dask] [--workers 2] [--scheduler HOST:PORT] [--quick]
     python agents/benchmark.py summarize runs/benchmark [--md FILE] [--figure FILE]
@@ -53,8 +53,9 @@ tasks, a markdown table (``--md``) and a performance profile figure
 The default grid
 ----------------
 4 algorithms × the 3 registered ids × seeds 0-4 = 60 runs, with the budgets
-``DEFAULT_STEPS`` (PPO 200 000 env steps, SAC 3 000, TD3 3 000,
-RecurrentPPO 8 192 = two rollouts) and 50 evaluation episodes per run.  The
+``DEFAULT_STEPS`` (PPO 200 000 env steps, SAC 2 000, TD3 2 000,
+RecurrentPPO 4 096 = one rollout and one update) and 50 evaluation episodes
+per run.  The
 budgets are set by wall time, not by steps: each gives a run of about the
 same training time on this machine (tens of seconds on a shared core),
 because an off-policy env step costs one gradient step (SAC, TD3: 50-80
@@ -88,7 +89,7 @@ import numpy as np
 
 ALGOS = ("ppo", "sac", "td3", "recurrentppo")
 #: the default grid's training budget per algorithm (env steps; see the module docstring for its wall time)
-DEFAULT_STEPS = {"ppo": 200_000, "sac": 3_000, "td3": 3_000, "recurrentppo": 8_192}
+DEFAULT_STEPS = {"ppo": 200_000, "sac": 2_000, "td3": 2_000, "recurrentppo": 4_096}
 DEFAULT_SEEDS = 5
 DEFAULT_EVAL_EPISODES = 50
 SCORE = "frac_within_20_cents"
@@ -496,19 +497,49 @@ def summarize(folder: str | Path, reps: int = 2000, figure: str | Path | None = 
                 }
             )
     cols = envs + ["all"]
+
+    def budget(a):  # the training steps and evaluation episodes of an algorithm's records
+        st = sorted({r["steps"] for r in recs if r["algo"] == a and "steps" in r})
+        ep = sorted(
+            {r["eval"]["episodes"] for r in recs if r["algo"] == a and "episodes" in r.get("eval", {})}
+        )
+        return "/".join(f"{x:_}".replace("_", " ") for x in st), "/".join(map(str, ep))
+
     lines = [
         f"IQM of the score ({SCORE}, fair protocol) over seeds, [95 % stratified-bootstrap CI], (runs); "
         "`all`: over every task, seeds common to the tasks.",
         "",
-        "| algorithm | " + " | ".join(short(c) if c != "all" else "all tasks" for c in cols) + " |",
-        "|---|" + "---|" * len(cols),
+        "| algorithm | steps | eval episodes | "
+        + " | ".join(short(c) if c != "all" else "all tasks" for c in cols)
+        + " |",
+        "|---|---|---|" + "---|" * len(cols),
     ]
     for a in algos:
         cells = []
         for c in cols:
             r = next((r for r in rows if r["algo"] == a and r["env"] == c), None)
             cells.append(f"{r['iqm']:.3f} [{r['ci_low']:.3f}, {r['ci_high']:.3f}] ({r['runs']})" if r else "")
-        lines.append(f"| {a} | " + " | ".join(cells) + " |")
+        lines.append(f"| {a} | " + " | ".join([*budget(a), *cells]) + " |")
+    # the wall time of the records, and a linear extrapolation to 1M training steps per run
+    lines += [
+        "",
+        "Wall time of the records (train: `model.learn`; eval: the protocol); "
+        "h per 1M-step run: 10^6 / median steps/s.",
+        "",
+        "| algorithm | runs | train s (median) | steps/s (median) | eval s (median) | total s | "
+        "h per 1M-step run |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for a in algos:
+        ra = [r for r in recs if r["algo"] == a and "train_wall_s" in r]
+        if not ra:
+            continue
+        tr, ev_s = [r["train_wall_s"] for r in ra], [r.get("eval_wall_s", 0.0) for r in ra]
+        sps = float(np.median([r["steps_per_s"] for r in ra]))
+        lines.append(
+            f"| {a} | {len(ra)} | {np.median(tr):.1f} | {sps:.0f} | {np.median(ev_s):.1f} | "
+            f"{sum(tr) + sum(ev_s):.0f} | {1e6 / sps / 3600:.2f} |"
+        )
     md = "\n".join(lines) + "\n"
     if figure:
         _profile_figure(scores, algos, envs, figure, reps)
