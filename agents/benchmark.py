@@ -56,19 +56,19 @@ The default grid
 ``DEFAULT_STEPS`` (PPO 200 000 env steps, SAC 2 000, TD3 2 000,
 RecurrentPPO 4 096 = one rollout and one update) and 50 evaluation episodes
 per run.  The
-budgets are set by wall time, not by steps: each gives a run of about the
-same training time on this machine (tens of seconds on a shared core),
-because an off-policy env step costs one gradient step (SAC, TD3: 50-80
-steps/s on one torch thread) and a RecurrentPPO rollout of 4096 steps costs
-about 24 s, against PPO's 3 000-4 700 steps/s.  So the grid compares the
-algorithms at equal small compute, not at convergence: only PPO is
-trained far (the shipped PPO policies take 1-3 M steps).  Its wall time is
-in agents/README.md ("Benchmark"): about 1 h 30 min on one worker process
-of the shared 2-core machine, a little more than half that with
-``--executor process --workers 2`` on an idle one.  The full grid at
-``--steps 1000000 --eval-episodes 100`` is estimated there from the same
-measurements at 170-215 core-hours (3.5-4.5 days on 2 cores): SAC and TD3
-dominate it.
+budgets are set by wall time, not by steps: they give runs of roughly
+comparable training time on this machine (medians 24-57 s on a shared
+core), because an off-policy env step costs one gradient step (SAC, TD3:
+55-83 steps/s on one torch thread) and a RecurrentPPO rollout of 4096 steps
+with its 10 epochs over LSTM sequences 24-40 s, against PPO's 3 500 steps/s.
+So the grid compares the algorithms at equal small compute, not at
+convergence (the shipped PPO policies take 1-3 M steps).  Wall time of the
+default grid (agents/README.md, "Benchmark"): 48.8 min with
+``--executor process --workers 1`` on the 2-core machine shared with five
+other jobs; with ``--workers 2`` on two free cores about half (an estimate,
+not measured).  The full grid
+at ``--steps 1000000 --eval-episodes 100``, extrapolated from those records:
+about 165 core-hours, 3.4 days on 2 cores; SAC and TD3 are 77 % of it.
 
 ``--quick`` is the preset of the tests: 2 algorithms (ppo, sac), 1 task, 2
 seeds, tiny training (256 steps) and 2 evaluation episodes.
