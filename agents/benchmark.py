@@ -46,7 +46,9 @@ Summary
 ``summarize DIR`` reads the records alone: per algorithm and task the IQM of
 the score over seeds with a 95 % stratified-bootstrap confidence interval
 (``rliable.library.get_interval_estimates`` with
-``rliable.metrics.aggregate_iqm``, 2000 resamples, seeded), the IQM over all
+``rliable.metrics.aggregate_iqm``, 2000 resamples; seeded through numpy's
+global generator, which rliable's resampling draws from, so the same records
+give the same intervals), the IQM over all
 tasks, a markdown table (``--md``) and a performance profile figure
 (``rliable.plot_utils.plot_performance_profiles``, ``--figure``).
 
@@ -77,6 +79,7 @@ seeds, tiny training (256 steps) and 2 evaluation episodes.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import platform
@@ -441,6 +444,19 @@ def import_rliable():
     return library, metrics
 
 
+@contextlib.contextmanager
+def _seeded_global_rng(seed: int):
+    """numpy's global generator seeded with ``seed``, restored afterwards: rliable's StratifiedBootstrap
+    draws its resamples with ``np.random.choice`` (``update_indices``), whatever ``random_state`` it is
+    given, so only this makes the intervals reproducible."""
+    state = np.random.get_state()  # noqa: NPY002 (rliable draws from the global generator)
+    np.random.seed(seed)  # noqa: NPY002 (rliable draws from the global generator)
+    try:
+        yield
+    finally:
+        np.random.set_state(state)  # noqa: NPY002 (rliable draws from the global generator)
+
+
 def load_records(folder: str | Path) -> list[dict]:
     """Every finished record in ``folder`` (temporary files are ignored)."""
     recs = []
@@ -481,8 +497,8 @@ def summarize(folder: str | Path, reps: int = 2000, figure: str | Path | None = 
                 continue
             if mat.size == 0:
                 continue
-            with warnings.catch_warnings():  # arch: random_state is deprecated (rliable passes it on)
-                warnings.simplefilter("ignore", FutureWarning)
+            with warnings.catch_warnings(), _seeded_global_rng(0):
+                warnings.simplefilter("ignore", FutureWarning)  # arch: random_state is deprecated
                 point, ci = rly.get_interval_estimates(
                     {a: mat}, iqm, reps=reps, random_state=np.random.RandomState(0)
                 )
@@ -567,7 +583,7 @@ def _profile_figure(scores: dict, algos, envs, path, reps: int) -> None:
     def profile(x):  # rly.create_performance_profile's score distribution, with a seeded bootstrap
         return rly.score_distributions(x, tau)
 
-    with warnings.catch_warnings():
+    with warnings.catch_warnings(), _seeded_global_rng(0):
         warnings.simplefilter("ignore", FutureWarning)
         prof, prof_ci = rly.get_interval_estimates(
             score_dict, profile, reps=reps, random_state=np.random.RandomState(0)

@@ -327,3 +327,25 @@ def test_steps_per_algorithm_reach_the_tasks(tmp_path):
     tasks = bm.make_tasks(tmp_path, envs=(HOLD,), seeds=1, steps={"ppo": 123, "sac": 45})
     assert {t["algo"]: t["steps"] for t in tasks} == {**bm.DEFAULT_STEPS, "ppo": 123, "sac": 45}
     assert {t["steps"] for t in bm.make_tasks(tmp_path, envs=(HOLD,), seeds=1, steps=77)} == {77}
+
+
+def test_summary_intervals_are_reproducible_and_leave_the_global_rng_alone(tmp_path):
+    rng = np.random.default_rng(3)
+    for algo in ("ppo", "sac"):
+        for s in range(5):
+            rec = {"algo": algo, "env": HOLD, "seed": s, "score": float(rng.uniform())}
+            (tmp_path / f"{bm.run_name(algo, HOLD, s)}.json").write_text(json.dumps(rec))
+    np.random.seed(123)  # noqa: NPY002 (rliable draws from the global generator)
+    before = np.random.get_state()[1].copy()  # noqa: NPY002 (rliable draws from the global generator)
+    a = bm.summarize(tmp_path, reps=300)
+    assert np.array_equal(np.random.get_state()[1], before)  # noqa: NPY002 (rliable draws from the global generator)
+    np.random.rand()  # noqa: NPY002 - another global state: the same intervals
+    assert bm.summarize(tmp_path, reps=300)["rows"] == a["rows"]
+    assert any(r["ci_low"] < r["iqm"] < r["ci_high"] for r in a["rows"])
+
+
+@pytest.mark.slow
+def test_readme_benchmark_table_is_the_summary_of_the_shipped_records():
+    md = bm.summarize(REPO / "agents" / "results" / "benchmark")["markdown"]
+    assert md == (REPO / "agents" / "results" / "benchmark" / "summary.md").read_text()
+    assert md in (REPO / "agents" / "README.md").read_text()
