@@ -47,6 +47,15 @@ def test_every_shipped_policy_file_is_package_data():
     assert not missing, f"in vf_gym/agents/pretrained/ but not declared as package data: {missing}"
 
 
+def test_every_task_data_file_is_package_data():
+    globs = PYPROJECT["tool"]["setuptools"]["package-data"]["vf_gym"]
+    data = REPO / "vf_gym" / "envs" / "tasks" / "data"
+    files = [p.relative_to(REPO / "vf_gym").as_posix() for p in data.iterdir() if p.is_file()]
+    assert "envs/tasks/data/randomized_region.json" in files
+    missing = [f for f in files if not any(fnmatch.fnmatch(f, g) for g in globs)]
+    assert not missing, f"in vf_gym/envs/tasks/data/ but not declared as package data: {missing}"
+
+
 def test_dev_extra_can_build_a_wheel():
     assert any(
         r.split(">")[0].split("=")[0].strip() == "build"
