@@ -97,11 +97,19 @@ class FoldBatch:
         self.steps = np.zeros(n, dtype=np.int64)
         self.drift = np.zeros(n)
         self.delay: list[deque] = [deque() for _ in range(n)]
+        # the realism features of every row's episode: the config's values, or drawn at reset
+        # from the row's generator when the config gives a range (:meth:`_draw_realism`)
+        self.obs_noise = np.full(n, cfg.obs_noise)
+        self.action_delay = np.full(n, cfg.action_delay, dtype=np.int64)
+        self.pressure_drift = np.full(n, cfg.pressure_drift)
+        self.any_noise = cfg.realism_bounds("obs_noise")[1] > 0.0
+        self.any_delay = cfg.realism_bounds("action_delay")[1] > 0
+        self.any_drift = cfg.realism_bounds("pressure_drift")[1] > 0.0
         n_wave = cfg.n_wave if cfg.obs_mode == "waveform" else 0
         self.measured = ob.measured(cfg.tension, n_wave)
         self.wave_idx = np.linspace(0, self.n_rec - 2, cfg.n_wave).round().astype(np.int64)
         self.fold_cache: dict[tuple[float, float], tuple] = {}
-        self.plain_actions = not (cfg.action_delay or cfg.pressure_drift > 0.0 or cfg.target_schedule_every)
+        self.plain_actions = not (self.any_delay or self.any_drift or cfg.target_schedule_every)
         self._views()
 
     def _views(self) -> None:
@@ -169,6 +177,7 @@ class FoldBatch:
             target = float(np.exp(rng.uniform(math.log(band[0]), math.log(band[1]))))
             if "target" in opts:
                 target = number("options['target']", opts["target"], 10.0, 5000.0)
+            self._draw_realism(i, rng)
             p0 = opts.get("p_lungs", cfg.init_p_lungs)
             g0 = opts.get("gap", cfg.init_gap)
             s0 = 1.0
@@ -204,7 +213,7 @@ class FoldBatch:
             self.failed[i] = 0
             self.steps[i] = 0
             self.drift[i] = 0.0
-            self.delay[i] = deque([np.array(a0[: cfg.n_act])] * cfg.action_delay)
+            self.delay[i] = deque([np.array(a0[: cfg.n_act])] * int(self.action_delay[i]))
         active = np.zeros(self.n, dtype=np.bool_)
         active[list(rows)] = True
         for _ in range(max(cfg.n_pre, 1)):
@@ -213,6 +222,17 @@ class FoldBatch:
         for i in rows:
             self.failed[i] = st[i] & kn.FATAL
             A["CTRL"][i, C.prev_action0 : C.prev_action0 + 3] = A["CTRL"][i, C.action0 : C.action0 + 3]
+
+    def _draw_realism(self, i: int, rng) -> None:
+        """Row i's observation noise, action delay and pressure drift for its new episode: each drawn
+        uniformly from ``rng`` where the config gives its range (in that order), else the fixed value."""
+        cfg = self.cfg
+        if cfg.obs_noise_range is not None:
+            self.obs_noise[i] = rng.uniform(*cfg.obs_noise_range)
+        if cfg.action_delay_range is not None:
+            self.action_delay[i] = rng.integers(cfg.action_delay_range[0], cfg.action_delay_range[1] + 1)
+        if cfg.pressure_drift_range is not None:
+            self.pressure_drift[i] = rng.uniform(*cfg.pressure_drift_range)
 
     def _run(self, active) -> None:
         A = self.a
@@ -303,7 +323,7 @@ class FoldBatch:
         pressure drift)."""
         cfg = self.cfg
         act = actions
-        if cfg.action_delay:
+        if self.any_delay:  # (a row without delay has an empty queue: its action passes through)
             eff = np.empty_like(act)
             for i in rows:
                 q = self.delay[i]
@@ -317,12 +337,13 @@ class FoldBatch:
         else:
             ctrl[rows, C.action0 : C.action0 + cfg.n_act] = act[rows]
             ctrl[rows, C.map_actions] = 1.0
-        if cfg.pressure_drift > 0.0:
+        if self.any_drift:
             k = math.exp(-cfg.control_dt / cfg.drift_time)
-            sd = cfg.pressure_drift * math.sqrt(1.0 - k * k)
             for i in rows:
-                self.drift[i] = self.drift[i] * k + sd * rngs[i].standard_normal()
-                ctrl[i, C.pressure_drift] = self.drift[i]
+                if self.pressure_drift[i] > 0.0:
+                    sd = float(self.pressure_drift[i]) * math.sqrt(1.0 - k * k)
+                    self.drift[i] = self.drift[i] * k + sd * rngs[i].standard_normal()
+                    ctrl[i, C.pressure_drift] = self.drift[i]
         if cfg.target_schedule_every:
             for i in rows:
                 self.steps[i] += 1
@@ -360,13 +381,13 @@ class FoldBatch:
 
     def observations(self, rngs=None, rows=None) -> np.ndarray:
         """Observation rows [N, dim] float32 (noise drawn from rngs[i] for i in rows)."""
-        cfg = self.cfg
         obs = self.a["OBS"]
-        if cfg.obs_noise > 0.0 and rngs is not None:
+        if self.any_noise and rngs is not None:
             obs = obs.copy()
             for i in rows:
-                noise = rngs[i].standard_normal(obs.shape[1]) * cfg.obs_noise
-                obs[i] += noise * self.measured
+                if self.obs_noise[i] > 0.0:
+                    noise = rngs[i].standard_normal(obs.shape[1]) * float(self.obs_noise[i])
+                    obs[i] += noise * self.measured
             np.clip(obs, self.obs_lo, self.obs_hi, out=obs)
         return obs.astype(np.float32)
 

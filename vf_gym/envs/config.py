@@ -121,6 +121,12 @@ class Config:
     """std of an Ornstein-Uhlenbeck drift of the lung pressure [Pa]; 0: none"""
     drift_time: float = 0.5
     """time constant of the pressure drift [s]"""
+    obs_noise_range: tuple[float, float] | None = None
+    """draw ``obs_noise`` per episode uniformly from this range; None: ``obs_noise`` in every episode"""
+    action_delay_range: tuple[int, int] | None = None
+    """draw ``action_delay`` per episode uniformly from these whole steps (both included); None: fixed"""
+    pressure_drift_range: tuple[float, float] | None = None
+    """draw ``pressure_drift`` per episode uniformly from this range [Pa]; None: ``pressure_drift``"""
     init_p_lungs: float = 500.0
     """lung pressure of the pre-roll [Pa]"""
     init_gap: float = 0.3e-3
@@ -188,6 +194,26 @@ class Config:
         put("action_delay", int(number("action_delay", self.action_delay, 0, 100, integer=True)))
         put("pressure_drift", number("pressure_drift", self.pressure_drift, 0.0, 1e4))
         put("drift_time", number("drift_time", self.drift_time, 0.0, 1e4, lo_open=True))
+        # per-episode draws of the realism features: a range replaces the fixed value, never adds to it
+        for name, lo, hi in (
+            ("obs_noise", 0.0, 10.0),
+            ("action_delay", 0, 100),
+            ("pressure_drift", 0.0, 1e4),
+        ):
+            rng = getattr(self, name + "_range")
+            if rng is None:
+                continue
+            rng = pair(name + "_range", rng, lo, hi)
+            if name == "action_delay":
+                check(name + "_range", all(v == int(v) for v in rng), rng, "a pair of whole numbers of steps")
+                rng = (int(rng[0]), int(rng[1]))
+            put(name + "_range", rng)
+            check(
+                name,
+                getattr(self, name) == 0,
+                getattr(self, name),
+                f"0 with {name}_range = {rng} (a range draws it per episode; {name}_range=None fixes it)",
+            )
         put("init_p_lungs", number("init_p_lungs", self.init_p_lungs, *self.p_range))
         put("init_gap", number("init_gap", self.init_gap, *self.gap_range))
         put("preroll", number("preroll", self.preroll, 0.0, 10.0))
@@ -218,6 +244,12 @@ class Config:
     def n_pre(self) -> int:
         """Control steps of the pre-roll."""
         return int(math.ceil(self.preroll / self.control_dt - 1e-9))
+
+    def realism_bounds(self, name: str) -> tuple[float, float]:
+        """(least, greatest) ``obs_noise``, ``action_delay`` or ``pressure_drift`` an episode can have."""
+        rng = getattr(self, name + "_range")
+        v = getattr(self, name)
+        return (v, v) if rng is None else rng
 
     def settings(self) -> np.ndarray:
         """The step core's settings row: :data:`vf_gym.envs.layout.SETTINGS`, then :meth:`reward_weights`."""

@@ -261,7 +261,7 @@ class HoldPitchEnv(gym.Env):
         else:
             b.set_actions(a.reshape(1, self.cfg.n_act), self._rows, [self.np_random])
         fatal = b.step_one()
-        if self.cfg.obs_noise > 0.0:
+        if b.obs_noise[0] > 0.0:
             obs = b.observations([self.np_random], [0])[0]
         else:
             obs = b.obs_one.astype(np.float32)
