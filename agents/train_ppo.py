@@ -74,6 +74,7 @@ class PPOConfig:
     clip_obs: float = 10.0
     checkpoint_every: int = 100_000
     torch_threads: int = 1
+    frame_stack: int = 1  # observations of the last k steps (SB3's VecFrameStack), newest last; 1: none
     env_kwargs: dict = field(default_factory=dict)
 
     def override(self, items: list[str]) -> None:
@@ -105,21 +106,19 @@ def trained_steps(cfg: PPOConfig) -> int:
     return -(-cfg.total_steps // r) * r
 
 
-def save_obs_norm(vn, path: Path) -> None:
-    """The observation statistics of a VecNormalize as JSON (read by ``vf_gym.agents.SB3Policy``)."""
-    path.write_text(
-        json.dumps(
-            {
-                "obs_mean": vn.obs_rms.mean.tolist(),
-                "obs_var": vn.obs_rms.var.tolist(),
-                "clip_obs": float(vn.clip_obs),
-                "epsilon": float(vn.epsilon),
-                "norm_obs": bool(vn.norm_obs),
-            },
-            indent=1,
-        )
-        + "\n"
-    )
+def save_obs_norm(vn, path: Path, frame_stack: int = 1) -> None:
+    """The observation statistics of a VecNormalize as JSON (read by ``vf_gym.agents.SB3Policy``);
+    ``frame_stack`` > 1 is written too (the policy then stacks the env's observations itself)."""
+    d = {
+        "obs_mean": vn.obs_rms.mean.tolist(),
+        "obs_var": vn.obs_rms.var.tolist(),
+        "clip_obs": float(vn.clip_obs),
+        "epsilon": float(vn.epsilon),
+        "norm_obs": bool(vn.norm_obs),
+    }
+    if frame_stack > 1:
+        d["frame_stack"] = int(frame_stack)
+    path.write_text(json.dumps(d, indent=1) + "\n")
 
 
 def make_callbacks(run: Path, cfg: PPOConfig, progress_bar: bool = False):
@@ -264,8 +263,14 @@ def train(
     run.mkdir(parents=True, exist_ok=True)
     (run / "config.json").write_text(json.dumps({"config": asdict(cfg), "command": command}, indent=2) + "\n")
     set_random_seed(cfg.seed)
+    if cfg.frame_stack < 1:
+        raise ValueError(f"frame_stack = {cfg.frame_stack} is invalid; expected an integer >= 1")
     venv = HoldPitchSB3VecEnv(cfg.env_id, num_envs=cfg.n_envs, **cfg.env_kwargs)
     venv.seed(cfg.seed)
+    if cfg.frame_stack > 1:
+        from stable_baselines3.common.vec_env import VecFrameStack
+
+        venv = VecFrameStack(venv, cfg.frame_stack)
     venv = VecNormalize(
         venv, norm_obs=cfg.norm_obs, norm_reward=cfg.norm_reward, clip_obs=cfg.clip_obs, gamma=cfg.gamma
     )
@@ -304,7 +309,7 @@ def train(
     wall = time.perf_counter() - t0
     model.save(run / "model.zip")
     venv.save(str(run / "vecnormalize.pkl"))
-    save_obs_norm(venv, run / "vecnormalize.json")
+    save_obs_norm(venv, run / "vecnormalize.json", cfg.frame_stack)
     summary = {
         "timesteps": int(model.num_timesteps),
         "wall_s": round(wall, 1),

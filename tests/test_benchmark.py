@@ -43,7 +43,7 @@ def test_fair_protocol_episodes_are_distinct_and_in_range(env_id):
         vals = [o[k] for _, o in eps]
         assert len(set(vals)) == len(vals), k  # every episode distinct
     for _, o in eps:
-        lo, hi = cfg.target_band(o["f1"])
+        lo, hi = cfg.target_band(o["f1"], o["f2"])
         assert lo <= o["target"] <= hi
         assert ev.INIT_P_LUNGS_PA[0] <= o["p_lungs"] <= ev.INIT_P_LUNGS_PA[1]
         assert ev.INIT_GAP_M[0] <= o["gap"] <= ev.INIT_GAP_M[1]

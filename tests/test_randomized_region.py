@@ -15,6 +15,8 @@ import pytest
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "studies"))
 import measure_randomized_region as mrr  # noqa: E402
 
+from vf_gym.envs.layout import CONTROL as C  # noqa: E402
+
 DATA = Path(__file__).resolve().parents[1] / "vf_gym" / "envs" / "tasks" / "data" / "randomized_region.json"
 
 
@@ -70,3 +72,82 @@ def test_the_study_reproduces_stored_tunings(region):
         assert codes.tolist() == np.ravel(region["point_class"][i][j]).tolist()
         stored = np.array(region["point_f0_hz"][i][j], dtype=float).ravel()
         np.testing.assert_allclose(f0, stored, atol=0.006, equal_nan=True)
+
+
+# ---------------------------------------------------------------- vf_gym/HoldPitchRandomized-v0
+RAND = "vf_gym/HoldPitchRandomized-v0"
+
+
+def test_every_grid_tuning_phonates_regularly(region):
+    # the env draws over the whole rectangle: that rests on this measurement
+    assert all(t["phonates_regularly"] for t in region["tunings"])
+
+
+def test_band_is_inside_every_corner_band_of_its_cell(region):
+    from vf_gym.envs.tasks import hold_pitch_randomized as hr
+
+    rng = np.random.default_rng(0)
+    m = 2.0 ** (hr.BAND_MARGIN_CENTS / 1200.0)
+    f1s, ratios = np.array(region["f1_hz"]), np.array(region["ratio"])
+    n_r = len(ratios)
+    for _ in range(200):
+        f1, r = rng.uniform(*hr.F1_RANGE), rng.uniform(*hr.RATIO_RANGE)
+        lo, hi = hr.band(None, f1, f1 * r)
+        assert lo < hi
+        i = int(np.searchsorted(f1s, f1)) - 1
+        j = int(np.searchsorted(ratios, r)) - 1
+        for a in (i, i + 1):
+            for b in (j, j + 1):
+                t = region["tunings"][a * n_r + b]
+                assert lo >= t["band_rel_f1"][0] * f1 * m * (1 - 1e-12)
+                assert hi <= t["band_rel_f1"][1] * f1 / m * (1 + 1e-12)
+
+
+def test_randomized_draws_stay_inside_the_region_and_ranges():
+    import gymnasium as gym
+
+    from vf_gym.envs.tasks import hold_pitch_randomized as hr
+
+    venv = gym.make_vec(RAND, num_envs=64)
+    _, info = venv.reset(seed=5)
+    cfg, b = venv.unwrapped.cfg, venv.unwrapped._b
+    f1, f2, tg = info["f1_hz"], info["f2_hz"], info["target_hz"]
+    assert np.all((f1 >= 85.0) & (f1 <= 200.0)) and np.ptp(f1) > 80.0
+    assert np.all((f2 / f1 >= 1.02) & (f2 / f1 <= 1.35)) and np.ptp(f2 / f1) > 0.2
+    for a, c, t in zip(f1, f2, tg):
+        lo, hi = hr.band(cfg, a, c)
+        assert lo <= t <= hi and cfg.target_band(a, c) == (lo, hi)
+    assert np.all((b.obs_noise >= 0.0) & (b.obs_noise <= 0.03))
+    assert set(b.action_delay.tolist()) == {0, 1, 2}
+    assert np.all((b.pressure_drift >= 0.0) & (b.pressure_drift <= 200.0))
+    # the drawn initial operating point (the pre-roll ran at it: the smoothed commands sit on it)
+    p, g = b.a["CTRL"][:, C.pressure_cmd], b.a["CTRL"][:, C.gap_cmd]
+    assert np.all((p >= 300.0) & (p <= 1500.0)) and np.ptp(p) > 600.0
+    assert np.all((g >= 0.2e-3) & (g <= 0.5e-3)) and np.ptp(g) > 0.15e-3
+    venv.close()
+
+
+def test_randomized_spaces_are_holdpitch_and_a_fixed_loop_is_holdpitch_with_a_wide_fold():
+    import gymnasium as gym
+
+    env, hold = gym.make(RAND), gym.make("vf_gym/HoldPitch-v0")
+    assert env.observation_space == hold.observation_space and env.action_space == hold.action_space
+    assert env.unwrapped.feature_names == hold.unwrapped.feature_names
+    # with every range fixed and the tuning and operating point given, the episode is HoldPitch-v0's
+    fixed = dict(
+        obs_noise_range=None,
+        action_delay_range=None,
+        pressure_drift_range=None,
+        init_p_lungs_range=None,
+        init_gap_range=None,
+        randomize_tuning=False,
+    )
+    a = gym.make(RAND, **fixed)
+    opts = {"target": 101.0}
+    o1, _ = a.reset(seed=3, options=opts)
+    o2, _ = hold.reset(seed=3, options=opts)
+    np.testing.assert_array_equal(o1, o2)
+    for u in np.random.default_rng(1).uniform(-0.5, 0.3, (5, 2)).astype(np.float32):
+        s1, s2 = a.step(u), hold.step(u)
+        np.testing.assert_array_equal(s1[0], s2[0])
+        assert s1[1] == s2[1]

@@ -31,3 +31,7 @@ vf_gym/HoldPitchRandomFold-v0:
 vf_gym/HoldPitchTension-v0:
   <<: *default
   n_timesteps: !!float 3e6
+
+vf_gym/HoldPitchRandomized-v0:
+  <<: *default
+  n_timesteps: !!float 2e6

@@ -65,11 +65,15 @@ class ObsNorm:
     observation through as float32.
     """
 
-    def __init__(self, mean, var, clip_obs: float, epsilon: float, enabled: bool = True):
+    def __init__(
+        self, mean, var, clip_obs: float, epsilon: float, enabled: bool = True, frame_stack: int = 1
+    ):
         self.mean = np.asarray(mean, dtype=np.float64)
         self.std = np.sqrt(np.asarray(var, dtype=np.float64) + epsilon)
         self.clip = float(clip_obs)
         self.enabled = bool(enabled)
+        #: observations of the last k steps that the policy sees, newest last (SB3's VecFrameStack)
+        self.frame_stack = int(frame_stack)
 
     def __call__(self, obs):
         if not self.enabled:
@@ -114,7 +118,12 @@ def load_obs_norm(policy_path: str | Path) -> ObsNorm:
         if p.suffix == ".json":
             d = json.loads(p.read_text())
             return ObsNorm(
-                d["obs_mean"], d["obs_var"], d["clip_obs"], d["epsilon"], enabled=d.get("norm_obs", True)
+                d["obs_mean"],
+                d["obs_var"],
+                d["clip_obs"],
+                d["epsilon"],
+                enabled=d.get("norm_obs", True),
+                frame_stack=d.get("frame_stack", 1),
             )
         with open(p, "rb") as f:
             vn = pickle.load(f)
@@ -160,11 +169,20 @@ class SB3Policy:
             check_spaces(self, env)
 
     def reset(self, obs) -> None:
-        pass
+        self._stack = None
 
     def act(self, obs) -> np.ndarray:
-        o = self.norm(np.asarray(obs, dtype=np.float32))
-        a, _ = self.model.predict(o, deterministic=True)
+        o = np.asarray(obs, dtype=np.float32)
+        k = self.norm.frame_stack
+        if k > 1:  # as VecFrameStack: zeros, the reset observation last, then shifted by one each step
+            d = o.shape[-1]
+            if getattr(self, "_stack", None) is None:
+                self._stack = np.zeros(k * d, dtype=np.float32)
+            else:
+                self._stack[:-d] = self._stack[d:].copy()
+            self._stack[-d:] = o
+            o = self._stack
+        a, _ = self.model.predict(self.norm(o), deterministic=True)
         return a
 
 
@@ -172,6 +190,9 @@ def check_spaces(policy: SB3Policy, env) -> None:
     """Raise :class:`PolicyError` unless the policy's observation and action shapes are the env's."""
     po, pa = tuple(policy.model.observation_space.shape), tuple(policy.model.action_space.shape)
     eo, ea = tuple(env.observation_space.shape), tuple(env.action_space.shape)
+    k = policy.norm.frame_stack
+    if k > 1 and len(eo) == 1:  # the policy sees the last k observations
+        eo = (k * eo[0],)
     if (po, pa) != (eo, ea):
         env_id = env.spec.id if getattr(env, "spec", None) else type(env.unwrapped).__name__
         raise PolicyError(

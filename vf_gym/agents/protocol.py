@@ -181,7 +181,7 @@ def episode_options(
     seed = seed0 + j
     rng = np.random.default_rng(seed)
     f1, f2 = _fold(cfg, rng, tuning_scale, ratio, f1)
-    lo, hi = cfg.target_band(f1)
+    lo, hi = cfg.target_band(f1, f2)
     if protocol == "legacy":
         target = (
             edge_target(lo, hi, j)
@@ -249,7 +249,7 @@ def _holds(env, cfg, seed: int, opts: dict) -> bool:
 
 def band_position(cfg, options: dict) -> float:
     """Where the episode's target lies in its fold's band, on a log scale: 0 lower edge, 1 upper edge."""
-    lo, hi = cfg.target_band(options["f1"])
+    lo, hi = cfg.target_band(options["f1"], options["f2"])
     return math.log(options["target"] / lo) / math.log(hi / lo)
 
 

@@ -5,7 +5,10 @@ Every id belongs to a task (:mod:`vf_gym.envs.tasks`, one file each):
 * ``vf_gym/HoldPitch-v0`` – hold a target F0 with lung pressure and glottal gap
   (:class:`~vf_gym.envs.tasks.hold_pitch.HoldPitchEnv`);
 * ``vf_gym/HoldPitchRandomFold-v0`` – the same with f1 and f2/f1 drawn per episode;
-* ``vf_gym/HoldPitchTension-v0`` – a third action, the fold tension.
+* ``vf_gym/HoldPitchTension-v0`` – a third action, the fold tension;
+* ``vf_gym/HoldPitchRandomized-v0`` – HoldPitch's spaces on a tuning, a start and a control loop
+  (noise, delay, drift) drawn per episode
+  (:class:`~vf_gym.envs.tasks.hold_pitch_randomized.HoldPitchRandomizedEnv`).
 
 Each id has the native ``vector_entry_point``
 :class:`~vf_gym.envs.vector.VoiceVectorEnv`; :mod:`vf_gym.envs.sb3`

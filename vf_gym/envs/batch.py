@@ -200,8 +200,13 @@ class FoldBatch:
                 row[len(f0) :] = f0[-1]
                 target_next = float(row[1])
             self._draw_realism(i, rng)
-            p0 = opts.get("p_lungs", cfg.init_p_lungs)
-            g0 = opts.get("gap", cfg.init_gap)
+            p0, g0 = cfg.init_p_lungs, cfg.init_gap
+            if cfg.init_p_lungs_range is not None:
+                p0 = float(rng.uniform(*cfg.init_p_lungs_range))
+            if cfg.init_gap_range is not None:
+                g0 = float(rng.uniform(*cfg.init_gap_range))
+            p0 = opts.get("p_lungs", p0)
+            g0 = opts.get("gap", g0)
             s0 = 1.0
             if cfg.tension:  # (the default 1 must lie in the configured range too)
                 s0 = number("options['tension']", opts.get("tension", 1.0), *cfg.tension_range)
@@ -379,7 +384,7 @@ class FoldBatch:
             for i in rows:
                 self.steps[i] += 1
                 if self.steps[i] % cfg.target_schedule_every == 0:
-                    band = cfg.target_band(self.a["PAR"][i, P.f1])
+                    band = cfg.target_band(self.a["PAR"][i, P.f1], self.a["PAR"][i, P.f2])
                     self.a["PAR"][i, P.target] = float(
                         np.exp(rngs[i].uniform(math.log(band[0]), math.log(band[1])))
                     )

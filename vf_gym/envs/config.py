@@ -135,6 +135,10 @@ class Config:
     """lung pressure of the pre-roll [Pa]"""
     init_gap: float = 0.3e-3
     """half-gap of the pre-roll [m]"""
+    init_p_lungs_range: tuple[float, float] | None = None
+    """draw the pre-roll's lung pressure per episode uniformly from this range [Pa]; None: ``init_p_lungs``"""
+    init_gap_range: tuple[float, float] | None = None
+    """draw the pre-roll's half-gap per episode uniformly from this range [m]; None: ``init_gap``"""
     preroll: float = 0.1
     """pre-roll duration after a reset [s]"""
     v1_max: float = 1.5
@@ -246,6 +250,10 @@ class Config:
             )
         put("init_p_lungs", number("init_p_lungs", self.init_p_lungs, *self.p_range))
         put("init_gap", number("init_gap", self.init_gap, *self.gap_range))
+        if self.init_p_lungs_range is not None:
+            put("init_p_lungs_range", pair("init_p_lungs_range", self.init_p_lungs_range, *self.p_range))
+        if self.init_gap_range is not None:
+            put("init_gap_range", pair("init_gap_range", self.init_gap_range, *self.gap_range))
         put("preroll", number("preroll", self.preroll, 0.0, 10.0))
         put("v1_max", number("v1_max", self.v1_max, 0.0, 1.85, lo_open=True))
         put("rec_every", int(number("rec_every", self.rec_every, 1, self.n_steps, integer=True)))
@@ -314,10 +322,14 @@ class Config:
         """The weight ``w_<term>`` of every reward term, in :data:`vf_gym.envs.rewards.TERMS` order."""
         return np.array([float(getattr(self, "w_" + name)) for name in rewards.NAMES])
 
-    def target_band(self, f1: float) -> tuple[float, float]:
-        """Default target band [Hz] for a fold of first natural frequency f1 [Hz]."""
+    def target_band(self, f1: float, f2: float | None = None) -> tuple[float, float]:
+        """Default target band [Hz] for a fold of natural frequencies f1, f2 [Hz] (f2 None: f1 × f2/f1
+        of the config); the task's ``target_band`` when it has one (without the tension action)."""
         if self.target_range is not None:
             return self.target_range
+        band = self.task_spec.target_band
+        if band is not None and not self.tension:
+            return band(self, f1, f1 * self.f2 / self.f1 if f2 is None else f2)
         if self.tension:
             return (
                 TENSION_BAND_REL[0] * self.tension_range[0] * f1,

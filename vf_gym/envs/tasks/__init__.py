@@ -9,6 +9,6 @@ how to write a new one.
 from vf_gym.envs.tasks.base import TASKS, Targets, Task, constant_target, get_task, register_task
 
 #: the task files, imported (and so registered) by :mod:`vf_gym.envs`
-TASK_MODULES = ("hold_pitch",)
+TASK_MODULES = ("hold_pitch", "hold_pitch_randomized")
 
 __all__ = ["TASKS", "TASK_MODULES", "Targets", "Task", "constant_target", "get_task", "register_task"]

@@ -56,8 +56,8 @@ class Targets:
 
 
 def constant_target(rng: np.random.Generator, cfg, f1: float, f2: float) -> Targets:
-    """A constant target drawn log-uniformly from ``cfg.target_band(f1)`` (HoldPitch's)."""
-    band = cfg.target_band(f1)
+    """A constant target drawn log-uniformly from ``cfg.target_band(f1, f2)`` (HoldPitch's)."""
+    band = cfg.target_band(f1, f2)
     return Targets(float(np.exp(rng.uniform(math.log(band[0]), math.log(band[1])))))
 
 
@@ -77,6 +77,9 @@ class Task:
     arguments override them"""
     draw_targets: Callable[..., Targets] = constant_target
     """``(rng, cfg, f1, f2) -> Targets`` per episode, drawn after the tuning"""
+    target_band: Callable[..., tuple[float, float]] | None = None
+    """``(cfg, f1, f2) -> (lo, hi)`` [Hz], the tuning's target band (``Config.target_band``, which the
+    evaluation protocol draws from); None: HoldPitch's band relative to f1"""
     moving_target: bool = False
     """whether the target F0 changes within an episode (then it is set before every step)"""
     max_episode_steps: int = 250
