@@ -102,6 +102,36 @@ def test_ppo_smoke_training_rounds_to_whole_rollouts_and_cli(tmp_path, capsys, m
     assert ag.norm_path(ck).name.startswith("ppo_vecnormalize_")
 
 
+def test_frame_stacked_policy_acts_as_sb3s_vecframestack(tmp_path):
+    """A policy trained with frame_stack = 3 runs on the plain env: SB3Policy stacks the observations
+    as VecFrameStack does (zeros, the reset observation last, then one shift per step), so its actions
+    equal the model's on SB3's own stacked and normalised observations."""
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecFrameStack, VecNormalize
+
+    cfg = PPOConfig(total_steps=512, n_envs=2, n_steps=256, batch_size=256, n_epochs=1, frame_stack=3)
+    train(cfg, tmp_path / "run", progress_bar=False)
+    assert json.loads((tmp_path / "run" / "vecnormalize.json").read_text())["frame_stack"] == 3
+    env = gym.make(HOLD)
+    pol = SB3Policy(tmp_path / "run" / "model.zip", env=env)  # the spaces check knows the stack
+    assert pol.norm.frame_stack == 3 and pol.model.observation_space.shape == (36,)
+    ref = VecNormalize.load(
+        str(tmp_path / "run" / "vecnormalize.pkl"), VecFrameStack(DummyVecEnv([lambda: gym.make(HOLD)]), 3)
+    )
+    ref.training = False
+    ref.seed(4)
+    o_ref = ref.reset()
+    obs, _ = env.reset(seed=4)
+    pol.reset(obs)
+    for _ in range(6):
+        a = pol.act(obs)
+        a_ref, _ = pol.model.predict(o_ref, deterministic=True)
+        np.testing.assert_array_equal(a, a_ref[0])
+        obs, *_ = env.step(a)
+        o_ref, *_ = ref.step(a_ref)
+    with pytest.raises(ValueError, match="frame_stack"):
+        train(PPOConfig(total_steps=1, frame_stack=0), tmp_path / "bad", progress_bar=False)
+
+
 def test_trained_steps_of_the_default_config():
     # the issue's case: --total-steps 2000 with 16 x 256 = 4096-step rollouts trains one rollout
     assert trained_steps(PPOConfig(total_steps=2000)) == 4096
