@@ -1,7 +1,8 @@
 """The robustness table: the scripted baseline (default and tuned) and a policy under perturbations.
 
     python agents/robustness.py [--envs vf_gym/HoldPitch-v0,...] [--episodes 100] [--out agents/results] \
-        [--rows nominal,delay1,...]
+        [--rows nominal,delay1,...] [--table robustness|generalisation] [--columns scripted,...] \
+        [--policy NAME=PATH ...] [--constants FILE]
 
 Every cell is one run of the fair protocol (:mod:`vf_gym.agents.protocol`,
 held-out seeds) with one perturbation (``ROWS``), the same as
@@ -16,11 +17,20 @@ held-out seeds) with one perturbation (``ROWS``), the same as
 * ``horizon 1000``: 1000 control steps (20 s) instead of 250;
 * ``edge targets``: the band's edges and 50 cents beyond them.
 
+``--table generalisation`` replaces the perturbations by unseen folds
+(``GENERALISATION_ROWS``), also on the fair protocol: the paper's fold
+f1 = 100 Hz, f2/f1 = 1.05 mistuned by ±3 % and ±10 %, f2/f1 = 1.3 at
+f1 = 100 Hz, and the other envs' own distributions (``--env`` of the row:
+RandomFold-v0, Randomized-v0).
+
 Policies: ``scripted`` (default constants), ``scripted-tuned`` (the constants
 of ``<out>/tuned_scripted__<env>.json`` from ``agents/tune_baseline.py``,
-when present) and the shipped PPO policy of the env (``pretrained``).  Each
-cell is the fraction of time within ±20 cents and, in brackets, the median
-|error| in cents; records in ``<out>/robustness__<env>__<row>__<policy>.json``.
+when present, or of ``--constants FILE``) and the shipped PPO policy of the
+env (``pretrained``), chosen by ``--columns``; ``--policy NAME=PATH`` adds a
+column with a policy file (repeatable).  Each cell is the fraction of time
+within ±20 cents and, in brackets, the median |error| in cents; records in
+``<out>/<table>__<env>__<row>__<policy>.json`` (``robustness__`` or
+``generalisation_fair__``).
 """
 
 from __future__ import annotations
@@ -49,21 +59,76 @@ ROWS = (
     ("horizon 1000 (20 s)", "horizon1000", {"max_episode_steps": 1000}, "--horizon 1000"),
     ("edge targets", "edge", {"targets": "edge"}, "--targets edge"),
 )
+#: the generalisation table's rows: (label, file tag, evaluate() keyword arguments, evaluate.py flags);
+#: an ``env`` entry replaces the table's env
+GENERALISATION_ROWS = (
+    ("nominal", "nominal", {}, ""),
+    (
+        "f1 −3 %",
+        "f1-3",
+        {"f1": 100.0, "ratio": 1.05, "tuning_scale": 0.97},
+        "--f1 100 --ratio 1.05 --tuning-scale 0.97",
+    ),
+    (
+        "f1 +3 %",
+        "f1+3",
+        {"f1": 100.0, "ratio": 1.05, "tuning_scale": 1.03},
+        "--f1 100 --ratio 1.05 --tuning-scale 1.03",
+    ),
+    (
+        "f1 −10 %",
+        "f1-10",
+        {"f1": 100.0, "ratio": 1.05, "tuning_scale": 0.9},
+        "--f1 100 --ratio 1.05 --tuning-scale 0.9",
+    ),
+    (
+        "f1 +10 %",
+        "f1+10",
+        {"f1": 100.0, "ratio": 1.05, "tuning_scale": 1.1},
+        "--f1 100 --ratio 1.05 --tuning-scale 1.1",
+    ),
+    ("f2/f1 = 1.3", "ratio1.3", {"f1": 100.0, "ratio": 1.3}, "--f1 100 --ratio 1.3"),
+    (
+        "RandomFold-v0",
+        "randomfold",
+        {"env": "vf_gym/HoldPitchRandomFold-v0"},
+        "--env vf_gym/HoldPitchRandomFold-v0",
+    ),
+    (
+        "Randomized-v0",
+        "randomized",
+        {"env": "vf_gym/HoldPitchRandomized-v0"},
+        "--env vf_gym/HoldPitchRandomized-v0",
+    ),
+)
+TABLES = {"robustness": (ROWS, "robustness"), "generalisation": (GENERALISATION_ROWS, "generalisation_fair")}
+BUILTIN = ("scripted", "scripted-tuned", "pretrained")
 
 
 def short(env_id: str) -> str:
     return env_id.split("/")[-1]
 
 
-def policies(env_id: str, out: Path) -> list[tuple[str, object]]:
-    """(name, policy spec or object) of the table's columns for ``env_id``."""
-    cols: list[tuple[str, object]] = [("scripted", "scripted")]
-    tuned = out / f"tuned_scripted__{short(env_id)}.json"
-    if tuned.is_file():
+def policies(
+    env_id: str,
+    out: Path,
+    columns: tuple[str, ...] = BUILTIN,
+    extra: tuple[tuple[str, str], ...] = (),
+    constants: Path | None = None,
+) -> list[tuple[str, object, str]]:
+    """(name, policy spec or object, constants file or "") of the table's columns for ``env_id``."""
+    cols: list[tuple[str, object, str]] = []
+    if "scripted" in columns:
+        cols.append(("scripted", "scripted", ""))
+    tuned = constants or out / f"tuned_scripted__{short(env_id)}.json"
+    if "scripted-tuned" in columns and tuned.is_file():
         env = gym.make(env_id)
-        cols.append(("scripted-tuned", make_baseline("scripted", env, constants=load_constants(tuned))))
+        pol = make_baseline("scripted", env, constants=load_constants(tuned))
+        cols.append(("scripted-tuned", pol, tuned.name))
         env.close()
-    cols.append(("pretrained", "pretrained"))
+    if "pretrained" in columns:
+        cols.append(("pretrained", "pretrained", ""))
+    cols += [(name, spec, "") for name, spec in extra]
     return cols
 
 
@@ -74,37 +139,61 @@ def main(argv: list[str] | None = None) -> int:
     )
     p.add_argument("--episodes", type=int, default=100)
     p.add_argument("--out", default=str(REPO / "agents" / "results"))
-    tags = [r[1] for r in ROWS]
-    p.add_argument("--rows", default=",".join(tags), help=f"comma-separated, among {','.join(tags)}")
+    p.add_argument("--table", default="robustness", choices=sorted(TABLES))
+    p.add_argument("--rows", default=None, help="comma-separated row tags (default: all of the table's)")
+    p.add_argument("--columns", default=",".join(BUILTIN), help=f"built-in columns among {','.join(BUILTIN)}")
+    p.add_argument("--policy", action="append", default=[], metavar="NAME=PATH", help="a further column")
+    p.add_argument("--constants", default=None, help="scripted-tuned's constants (default: <out>/tuned_...)")
     a = p.parse_args(argv)
-    rows = [r for r in ROWS if r[1] in a.rows.split(",")]
-    bad = sorted(set(a.rows.split(",")) - set(tags))
+    table_rows, prefix = TABLES[a.table]
+    tags = [r[1] for r in table_rows]
+    chosen = a.rows.split(",") if a.rows else tags
+    rows = [r for r in table_rows if r[1] in chosen]
+    bad = sorted(set(chosen) - set(tags))
     if bad or not rows:
         p.exit(
             2, f"robustness.py: error: --rows {a.rows!r}: unknown {bad}; expected among {','.join(tags)}\n"
         )
+    columns = tuple(c for c in a.columns.split(",") if c)
+    if sorted(set(columns) - set(BUILTIN)):
+        p.exit(2, f"robustness.py: error: --columns {a.columns!r}; expected among {','.join(BUILTIN)}\n")
+    extra = []
+    for item in a.policy:
+        name, sep, spec = item.partition("=")
+        if not sep or not name or not spec or name in BUILTIN:
+            p.exit(2, f"robustness.py: error: --policy {item!r}: expected NAME=PATH, NAME not built in\n")
+        extra.append((name, spec))
+    constants = Path(a.constants) if a.constants else None
+    if constants is not None and not constants.is_file():
+        p.exit(2, f"robustness.py: error: --constants {a.constants!r}: no such file\n")
     import torch
 
     torch.set_num_threads(1)
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
+    title = "Robustness" if a.table == "robustness" else "Generalisation"
     print(
-        f"### Robustness (fair protocol, {a.episodes} held-out episodes): "
-        "within ±20 c (median \\|err\\| in c)\n"
+        f"### {title} (fair protocol, {a.episodes} held-out episodes): within ±20 c (median \\|err\\| in c)\n"
     )
     for env_id in [e for e in a.envs.split(",") if e]:
-        cols = policies(env_id, out)
+        cols = policies(env_id, out, columns, tuple(extra), constants)
         print(f"{short(env_id)}:\n")
-        print("| perturbation | " + " | ".join(n for n, _ in cols) + " |")
+        print(
+            f"| {'perturbation' if a.table == 'robustness' else 'fold'} | "
+            + " | ".join(c[0] for c in cols)
+            + " |"
+        )
         print("|---|" + "---|" * len(cols))
         for label, tag, kw, flags in rows:
             cells = []
-            for name, pol in cols:
+            kw = dict(kw)
+            row_env = kw.pop("env", env_id)
+            for name, pol, const in cols:
                 t0 = time.perf_counter()
-                m, logs = ev.evaluate(env_id, pol, a.episodes, **kw)
+                m, logs = ev.evaluate(row_env, pol, a.episodes, **kw)
                 m["terminations"] = sum(lg.termination != "none" for lg in logs)
                 rec = {
-                    "env": env_id,
+                    "env": row_env,
                     "policy": name,
                     "perturbation": label,
                     "evaluate_flags": flags,
@@ -113,9 +202,11 @@ def main(argv: list[str] | None = None) -> int:
                     "metrics": m,
                     "wall_s": round(time.perf_counter() - t0, 2),
                 }
-                if name == "scripted-tuned":
-                    rec["scripted_constants"] = f"tuned_scripted__{short(env_id)}.json"
-                (out / f"robustness__{short(env_id)}__{tag}__{name}.json").write_text(
+                if const:
+                    rec["scripted_constants"] = const
+                if (name, pol) in extra:
+                    rec["policy_file"] = pol
+                (out / f"{prefix}__{short(env_id)}__{tag}__{name}.json").write_text(
                     json.dumps(rec, indent=2) + "\n"
                 )
                 cells.append(f"{m['frac_within_20_cents']:.3f} ({m['median_abs_cents']:.1f})")

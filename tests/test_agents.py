@@ -243,7 +243,8 @@ def test_pretrained_beats_constant(path):
 def test_pretrained_evaluation_equals_its_record(path):
     """The shipped record's 100-episode protocol output, bit for bit (the files must not change)."""
     rec = json.loads(path.with_suffix(".json").read_text())
-    assert ev.evaluate(env_of(path), str(path), episodes=100, protocol="legacy")[0] == rec["eval_output"]
+    protocol = rec.get("eval_protocol", "legacy")  # the records before the fair protocol: legacy
+    assert ev.evaluate(env_of(path), str(path), episodes=100, protocol=protocol)[0] == rec["eval_output"]
 
 
 def test_legacy_protocol_reproduces_the_shipped_per_target_rows():
@@ -274,7 +275,8 @@ def test_the_shipped_policies_are_package_data():
     assert ag.PRETRAINED_DIR.parent == Path(ag.__file__).parent
     names = {p.name for p in PRETRAINED}
     assert names == {
-        f"ppo_{e}.zip" for e in ("HoldPitch-v0", "HoldPitchRandomFold-v0", "HoldPitchTension-v0")
+        f"ppo_{e}.zip"
+        for e in ("HoldPitch-v0", "HoldPitchRandomFold-v0", "HoldPitchTension-v0", "HoldPitchRandomized-v0")
     }
     env = gym.make(HOLD)
     assert make_policy("pretrained", env).name == "ppo_HoldPitch-v0.zip"

@@ -14,6 +14,7 @@ import pytest
 pytest.importorskip("stable_baselines3")
 pytest.importorskip("sb3_contrib")
 
+import vf_gym.agents as ag  # noqa: E402
 from vf_gym.agents import protocol as ev  # noqa: E402
 from vf_gym.agents.baselines import load_constants, make_baseline  # noqa: E402
 from vf_gym.cli import evaluate as ev_cli  # noqa: E402
@@ -147,6 +148,28 @@ def test_robustness_table_builds_from_the_rows(tmp_path, capsys):
     assert delayed["env_kwargs"] == {"action_delay": 3} and delayed["metrics"]["episodes"] == 1
     with pytest.raises(SystemExit):
         rb.main(["--rows", "nominal,typo", "--out", str(tmp_path)])
+
+
+def test_generalisation_table_with_chosen_columns_and_a_policy_file(tmp_path, capsys):
+    tuned = tmp_path / "constants.json"
+    tuned.write_text(json.dumps({"chosen": {"half_gap_m": 0.3e-3, "k_i": 0.08}}))
+    pol = str(ag.pretrained_path(HOLD))
+    argv = ["--envs", HOLD, "--episodes", "1", "--out", str(tmp_path), "--table", "generalisation"]
+    argv += ["--rows", "f1-10,randomized", "--columns", "scripted-tuned", "--constants", str(tuned)]
+    assert rb.main(argv + ["--policy", f"mine={pol}"]) == 0
+    md = capsys.readouterr().out
+    assert "| fold | scripted-tuned | mine |" in md and "| f1 −10 % |" in md and "| Randomized-v0 |" in md
+    assert len(list(tmp_path.glob("generalisation_fair__HoldPitch-v0__*.json"))) == 4
+    rec = json.loads((tmp_path / "generalisation_fair__HoldPitch-v0__f1-10__mine.json").read_text())
+    assert rec["policy_file"] == pol and rec["tuning_scale"] == 0.9 and rec["env"] == HOLD
+    other = json.loads(
+        (tmp_path / "generalisation_fair__HoldPitch-v0__randomized__scripted-tuned.json").read_text()
+    )
+    assert other["env"] == "vf_gym/HoldPitchRandomized-v0" and other["scripted_constants"] == "constants.json"
+    for bad in (["--columns", "scripted,typo"], ["--policy", "nameonly"], ["--policy", "scripted=x.zip"]):
+        with pytest.raises(SystemExit) as e:
+            rb.main(["--out", str(tmp_path)] + bad)
+        assert e.value.code == 2
 
 
 # ---------------------------------------------------------------- the tuned baseline
