@@ -2,6 +2,8 @@
 
     python agents/generalist_record.py --run runs/rand_ppo_s0 \
         --policy vf_gym/agents/pretrained/ppo_HoldPitchRandomized-v0.zip --name generalist
+    python agents/generalist_record.py \
+        --policy vf_gym/agents/pretrained/ppo_HoldPitchRandomized-v0.zip --markdown
 
 It evaluates the policy on its own env (the fair protocol, 100 held-out
 episodes: ``eval_command``, ``eval_output``) and gathers the generalisation
@@ -26,25 +28,93 @@ ENV = "vf_gym/HoldPitchRandomized-v0"
 ON = "HoldPitch-v0"
 
 
+#: the rows' file tags in the order of agents/robustness.py's tables
+ORDER = {
+    "generalisation_fair": (
+        "nominal",
+        "f1-3",
+        "f1+3",
+        "f1-10",
+        "f1+10",
+        "ratio1.3",
+        "randomfold",
+        "randomized",
+    ),
+    "robustness": (
+        "nominal",
+        "noise0.01",
+        "noise0.03",
+        "delay1",
+        "delay3",
+        "drift50",
+        "drift200",
+        "horizon1000",
+        "edge",
+    ),
+}
+
+
 def cells(results: Path, prefix: str, name: str) -> dict:
-    """{row tag: metrics} of the records ``<prefix>__HoldPitch-v0__<tag>__<name>.json``."""
+    """{row tag: metrics} of the records ``<prefix>__HoldPitch-v0__<tag>__<name>.json`` that exist."""
     out = {}
-    for p in sorted(results.glob(f"{prefix}__{ON}__*__{name}.json")):
-        tag = p.name.removeprefix(f"{prefix}__{ON}__").removesuffix(f"__{name}.json")
-        rec = json.loads(p.read_text())
-        out[tag] = {"perturbation": rec["perturbation"], "flags": rec["evaluate_flags"], **rec["metrics"]}
+    for tag in ORDER[prefix]:
+        p = results / f"{prefix}__{ON}__{tag}__{name}.json"
+        if p.is_file():
+            rec = json.loads(p.read_text())
+            out[tag] = {"perturbation": rec["perturbation"], "flags": rec["evaluate_flags"], **rec["metrics"]}
     return out
+
+
+def markdown(rec: dict) -> str:
+    """The generalist against the baseline, row by row, from a record: within ±20 c / non-regular /
+    median |err|, and whether the generalist beats the baseline (more time within ±20 c, no more
+    non-regular time) at <= 2x its in-distribution median error."""
+    ref = 2.0 * rec["eval_output"]["median_abs_cents"]
+    lines = []
+    for table in ("generalisation", "robustness"):
+        lines += [
+            "",
+            f"| {table} row | generalist: within ±20 c / non-regular / median (c) | "
+            f"{rec['baseline']['name']}: within ±20 c / non-regular / median (c) | beats it, ≤ 2× error |",
+            "|---|---|---|---|",
+        ]
+        for tag, g in rec[table].items():
+            b = rec["baseline"][table].get(tag)
+            if b is None:
+                continue
+            win = g["frac_within_20_cents"] > b["frac_within_20_cents"] and (
+                g["frac_nonregular"] <= b["frac_nonregular"]
+            )
+            ok = "yes" if win and g["median_abs_cents"] <= ref else "no"
+            cell = "{:.3f} / {:.4f} / {:.1f}"
+            lines.append(
+                f"| {g['perturbation']} | "
+                + cell.format(g["frac_within_20_cents"], g["frac_nonregular"], g["median_abs_cents"])
+                + " | "
+                + cell.format(b["frac_within_20_cents"], b["frac_nonregular"], b["median_abs_cents"])
+                + f" | {ok} |"
+            )
+    return "\n".join(lines[1:])
 
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--run", required=True, help="the training run folder (config.json, summary.json)")
+    p.add_argument("--run", default=None, help="the training run folder (config.json, summary.json)")
     p.add_argument("--policy", required=True, help="the shipped .zip")
     p.add_argument("--name", default="generalist", help="the policy's column name in the results")
     p.add_argument("--baseline", default="scripted-tuned", help="the baseline's column name")
     p.add_argument("--results", default=str(REPO / "agents" / "results"))
     p.add_argument("--episodes", type=int, default=100)
+    p.add_argument("--markdown", action="store_true", help="print the record's comparison table only")
     a = p.parse_args(argv)
+    if a.markdown:
+        rec_path = Path(a.policy).with_suffix(".json")
+        if not rec_path.is_file():
+            p.exit(2, f"generalist_record.py: error: {rec_path} not found\n")
+        print(markdown(json.loads(rec_path.read_text())))
+        return 0
+    if a.run is None:
+        p.exit(2, "generalist_record.py: error: --run is required (unless --markdown)\n")
     run, pol, results = Path(a.run), Path(a.policy), Path(a.results)
     for f in (run / "config.json", run / "summary.json", pol):
         if not f.is_file():
@@ -59,6 +129,10 @@ def main(argv: list[str] | None = None) -> int:
         "env": ENV,
         "seed": conf["config"]["seed"],
         "train_command": conf["command"],
+        "saved": (
+            "model.zip, vecnormalize.json, vecnormalize.pkl and progress.csv of the run folder copied beside "
+            "the policy under its name (what train_ppo.py --save does)"
+        ),
         "config": conf["config"],
         "training": summary,
         "files": {
