@@ -75,6 +75,7 @@ class PPOConfig:
     checkpoint_every: int = 100_000
     torch_threads: int = 1
     frame_stack: int = 1  # observations of the last k steps (SB3's VecFrameStack), newest last; 1: none
+    init_from: str = ""  # a run folder to start from: its policy, optimiser and VecNormalize statistics
     env_kwargs: dict = field(default_factory=dict)
 
     def override(self, items: list[str]) -> None:
@@ -304,6 +305,11 @@ def train(
         policy_kwargs={"net_arch": list(cfg.net_arch), "log_std_init": cfg.log_std_init},
         verbose=0,
     )
+    if cfg.init_from:  # continue a run: its weights, optimiser state and normalisation statistics
+        src = Path(cfg.init_from)
+        model.set_parameters(str(src / "model.zip"), exact_match=True, device="cpu")
+        old = VecNormalize.load(str(src / "vecnormalize.pkl"), venv.venv)
+        venv.obs_rms, venv.ret_rms = old.obs_rms, old.ret_rms
     t0 = time.perf_counter()
     model.learn(total_timesteps=cfg.total_steps, callback=make_callbacks(run, cfg, progress_bar))
     wall = time.perf_counter() - t0

@@ -132,6 +132,29 @@ def test_frame_stacked_policy_acts_as_sb3s_vecframestack(tmp_path):
         train(PPOConfig(total_steps=1, frame_stack=0), tmp_path / "bad", progress_bar=False)
 
 
+def test_init_from_continues_a_run(tmp_path):
+    """``init_from`` starts from a run's weights and normalisation statistics (with a learning rate of
+    ~0 the weights stay, and the statistics go on counting from the run's)."""
+    import pickle
+
+    from stable_baselines3 import PPO
+
+    small = dict(n_envs=2, n_steps=256, batch_size=256, n_epochs=1)
+    train(PPOConfig(total_steps=512, **small), tmp_path / "a", progress_bar=False)
+    cfg = PPOConfig(total_steps=512, init_from=str(tmp_path / "a"), learning_rate=1e-12, seed=3, **small)
+    train(cfg, tmp_path / "b", progress_bar=False)
+    pa = PPO.load(tmp_path / "a" / "model.zip").policy.state_dict()
+    pb = PPO.load(tmp_path / "b" / "model.zip").policy.state_dict()
+    assert all(np.allclose(pa[k].numpy(), pb[k].numpy(), atol=1e-6) for k in pa)
+    fresh = PPO("MlpPolicy", gym.make(HOLD), seed=3).policy.state_dict()
+    assert not np.allclose(fresh["action_net.weight"].numpy(), pb["action_net.weight"].numpy())
+    with open(tmp_path / "a" / "vecnormalize.pkl", "rb") as f:
+        na = pickle.load(f)
+    with open(tmp_path / "b" / "vecnormalize.pkl", "rb") as f:
+        nb = pickle.load(f)
+    assert nb.obs_rms.count > na.obs_rms.count + 500  # 512 more steps counted on top of the run's
+
+
 def test_trained_steps_of_the_default_config():
     # the issue's case: --total-steps 2000 with 16 x 256 = 4096-step rollouts trains one rollout
     assert trained_steps(PPOConfig(total_steps=2000)) == 4096
