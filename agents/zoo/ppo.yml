@@ -41,3 +41,7 @@ vf_gym/PitchLoudness-v0:
 
 vf_gym/SafePhonation-v0:
   <<: *default
+
+vf_gym/HoldPitchRandomized-v0:
+  <<: *default
+  n_timesteps: !!float 2e6

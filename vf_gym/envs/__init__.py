@@ -8,6 +8,9 @@ Every id belongs to a task (:mod:`vf_gym.envs.tasks`, one file each):
 * ``vf_gym/HoldPitchTension-v0`` – a third action, the fold tension;
 * ``vf_gym/FollowContour-v0`` – follow a pitch contour (glide, vibrato, intonation) with the same
   three actions (:class:`~vf_gym.envs.tasks.follow_contour.FollowContourEnv`).
+* ``vf_gym/HoldPitchRandomized-v0`` – HoldPitch's spaces on a tuning, a start and a control loop
+  (noise, delay, drift) drawn per episode
+  (:class:`~vf_gym.envs.tasks.hold_pitch_randomized.HoldPitchRandomizedEnv`).
 
 Each id has the native ``vector_entry_point``
 :class:`~vf_gym.envs.vector.VoiceVectorEnv`; :mod:`vf_gym.envs.sb3`

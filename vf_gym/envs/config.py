@@ -125,10 +125,20 @@ class Config:
     """std of an Ornstein-Uhlenbeck drift of the lung pressure [Pa]; 0: none"""
     drift_time: float = 0.5
     """time constant of the pressure drift [s]"""
+    obs_noise_range: tuple[float, float] | None = None
+    """draw ``obs_noise`` per episode uniformly from this range; None: ``obs_noise`` in every episode"""
+    action_delay_range: tuple[int, int] | None = None
+    """draw ``action_delay`` per episode uniformly from these whole steps (both included); None: fixed"""
+    pressure_drift_range: tuple[float, float] | None = None
+    """draw ``pressure_drift`` per episode uniformly from this range [Pa]; None: ``pressure_drift``"""
     init_p_lungs: float = 500.0
     """lung pressure of the pre-roll [Pa]"""
     init_gap: float = 0.3e-3
     """half-gap of the pre-roll [m]"""
+    init_p_lungs_range: tuple[float, float] | None = None
+    """draw the pre-roll's lung pressure per episode uniformly from this range [Pa]; None: ``init_p_lungs``"""
+    init_gap_range: tuple[float, float] | None = None
+    """draw the pre-roll's half-gap per episode uniformly from this range [m]; None: ``init_gap``"""
     preroll: float = 0.1
     """pre-roll duration after a reset [s]"""
     v1_max: float = 1.5
@@ -218,8 +228,32 @@ class Config:
         put("action_delay", int(number("action_delay", self.action_delay, 0, 100, integer=True)))
         put("pressure_drift", number("pressure_drift", self.pressure_drift, 0.0, 1e4))
         put("drift_time", number("drift_time", self.drift_time, 0.0, 1e4, lo_open=True))
+        # per-episode draws of the realism features: a range replaces the fixed value, never adds to it
+        for name, lo, hi in (
+            ("obs_noise", 0.0, 10.0),
+            ("action_delay", 0, 100),
+            ("pressure_drift", 0.0, 1e4),
+        ):
+            rng = getattr(self, name + "_range")
+            if rng is None:
+                continue
+            rng = pair(name + "_range", rng, lo, hi)
+            if name == "action_delay":
+                check(name + "_range", all(v == int(v) for v in rng), rng, "a pair of whole numbers of steps")
+                rng = (int(rng[0]), int(rng[1]))
+            put(name + "_range", rng)
+            check(
+                name,
+                getattr(self, name) == 0,
+                getattr(self, name),
+                f"0 with {name}_range = {rng} (a range draws it per episode; {name}_range=None fixes it)",
+            )
         put("init_p_lungs", number("init_p_lungs", self.init_p_lungs, *self.p_range))
         put("init_gap", number("init_gap", self.init_gap, *self.gap_range))
+        if self.init_p_lungs_range is not None:
+            put("init_p_lungs_range", pair("init_p_lungs_range", self.init_p_lungs_range, *self.p_range))
+        if self.init_gap_range is not None:
+            put("init_gap_range", pair("init_gap_range", self.init_gap_range, *self.gap_range))
         put("preroll", number("preroll", self.preroll, 0.0, 10.0))
         put("v1_max", number("v1_max", self.v1_max, 0.0, 1.85, lo_open=True))
         put("rec_every", int(number("rec_every", self.rec_every, 1, self.n_steps, integer=True)))
@@ -249,6 +283,12 @@ class Config:
     def n_pre(self) -> int:
         """Control steps of the pre-roll."""
         return int(math.ceil(self.preroll / self.control_dt - 1e-9))
+
+    def realism_bounds(self, name: str) -> tuple[float, float]:
+        """(least, greatest) ``obs_noise``, ``action_delay`` or ``pressure_drift`` an episode can have."""
+        rng = getattr(self, name + "_range")
+        v = getattr(self, name)
+        return (v, v) if rng is None else rng
 
     def settings(self) -> np.ndarray:
         """The step core's settings row: :data:`vf_gym.envs.layout.SETTINGS`, then :meth:`reward_weights`."""
@@ -282,10 +322,14 @@ class Config:
         """The weight ``w_<term>`` of every reward term, in :data:`vf_gym.envs.rewards.TERMS` order."""
         return np.array([float(getattr(self, "w_" + name)) for name in rewards.NAMES])
 
-    def target_band(self, f1: float) -> tuple[float, float]:
-        """Default target band [Hz] for a fold of first natural frequency f1 [Hz]."""
+    def target_band(self, f1: float, f2: float | None = None) -> tuple[float, float]:
+        """Default target band [Hz] for a fold of natural frequencies f1, f2 [Hz] (f2 None: f1 × f2/f1
+        of the config); the task's ``target_band`` when it has one (without the tension action)."""
         if self.target_range is not None:
             return self.target_range
+        band = self.task_spec.target_band
+        if band is not None and not self.tension:
+            return band(self, f1, f1 * self.f2 / self.f1 if f2 is None else f2)
         if self.tension:
             return (
                 TENSION_BAND_REL[0] * self.tension_range[0] * f1,
