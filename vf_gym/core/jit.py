@@ -87,20 +87,3 @@ def announce_compile(what: str, seconds: float, *functions) -> bool:
     _announced.add(what)
     print(f"vf-gym: compiling {what} once (about {seconds:.0f} s; cached for later runs)", file=sys.stderr)
     return True
-
-
-#: the module whose kernels need the shared functions inlined by numba (:func:`into_lanes`)
-LANES_MODULE = "vf_gym.core.lanes"
-
-
-def into_lanes(expr, caller_ir, callee_ir) -> bool:
-    """numba's ``inline=`` cost model of the shared scalar functions (:mod:`vf_gym.core.rhs`):
-    inline a call at numba IR level only inside the lane kernel (:data:`LANES_MODULE`).
-
-    The lane kernel needs the inlined IR: its vector loops vectorise only when every call
-    in them is gone before LLVM sees them, and they compile with ``error_model="numpy"``,
-    which an inlined function takes on.  Everywhere else (the scalar kernel) the function
-    is compiled once, on its own, and, being ``forceinline=True``, LLVM inlines its machine
-    code into each caller: the same operations in the same order, without numba re-reading
-    and re-typing the function at every call site (which was most of the cold compile)."""
-    return caller_ir.func_id.modname == LANES_MODULE

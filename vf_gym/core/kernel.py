@@ -259,13 +259,16 @@ def _switching_step(
     (docs/sliding_contact.md).  More than MAX_SWITCHES even then is a
     degenerate (sliding) contact.
     """
+    # np.bool_: the literals False and True would make numba compile the loop twice
     r = _switching_loop(
-        A1, A2, V1, V2, Z1, Z2, mode, tau, t, c, U0, P, H0, events, nev, status, fV1, fV2, fZ1, fZ2, False
-    )
+        A1, A2, V1, V2, Z1, Z2, mode, tau, t, c, U0, P, H0, events, nev, status, fV1, fV2, fZ1, fZ2,
+        np.bool_(False),
+    )  # fmt: skip
     if r[6] & ST_SLIDING:
         r = _switching_loop(
-            A1, A2, V1, V2, Z1, Z2, mode, tau, t, c, U0, P, H0, events, nev, status, fV1, fV2, fZ1, fZ2, True
-        )
+            A1, A2, V1, V2, Z1, Z2, mode, tau, t, c, U0, P, H0, events, nev, status, fV1, fV2, fZ1, fZ2,
+            np.bool_(True),
+        )  # fmt: skip
     return r
 
 

@@ -1,21 +1,23 @@
 """The one right-hand side of Eq. 27 and the RK4 step over it, for both kernels.
 
-Every function here is a scalar ``@njit(cache=True, inline=into_lanes,
-forceinline=True)`` function over floats and tuples of floats, inlined into
-its callers, so the scalar kernel (:mod:`vf_gym.core.kernel`) and the SIMD lane
-kernel (:mod:`vf_gym.core.lanes`) evaluate the force laws with the very same
-operations in the same order: the two kernels agree bit for bit by
-construction (tests/test_kernel_lanes.py checks it), and the lane kernel's
+Every function here is a scalar ``@njit(cache=True, error_model="numpy",
+forceinline=True)`` function over floats and tuples of floats.  LLVM inlines
+them into their callers, so the scalar kernel (:mod:`vf_gym.core.kernel`) and
+the SIMD lane kernel (:mod:`vf_gym.core.lanes`) evaluate the force laws with
+the very same operations in the same order: the two kernels agree bit for bit
+by construction (tests/test_kernel_lanes.py checks it), and the lane kernel's
 loop over its folds still vectorises, because nothing here branches on data
 (a force law is chosen by a select, or by ``law``, which is a compile-time
-constant in the vector loop).
+constant in the vector loop) and, with ``error_model="numpy"``, no division
+carries numba's division-by-zero branch (no divisor here is zero for a
+validated :class:`~vf_gym.model.params.FoldParams`; a zero one would give inf
+or nan rather than raise ZeroDivisionError).
 
-Who inlines them (:func:`vf_gym.core.jit.into_lanes`): in the lane kernel,
-numba, at the level of its IR (the vector loops need it); everywhere else
-LLVM (``forceinline``), after numba compiled each function once on its own.
-numba inlines by re-reading and re-typing a function at every call site, at
-every level of nesting, which cost most of the scalar kernel's cold compile;
-even so the functions here call few others, and a force law that a call does
+Why ``forceinline`` (LLVM's inlining) and not numba's ``inline="always"``:
+numba inlines by re-reading and re-typing the function at every call site and
+every level of nesting, which was most of the cold compile (the first run);
+compiled once per signature and inlined by LLVM, the machine code is the same.
+Even so the functions here call few others, and a force law that a call does
 not need sits in an ``if`` on ``law`` rather than in a second copy.
 
 The coefficients of one sub-step travel as one tuple ``c``:
@@ -32,7 +34,6 @@ from __future__ import annotations
 
 from numba import njit
 
-from vf_gym.core.jit import into_lanes
 from vf_gym.core.layout import TR_FH, TR_MODE, TR_P, TR_S, TR_T, TR_V1, TR_V2, TR_Z1, TR_Z2
 from vf_gym.model.contact import contact_forces, contact_point, gap_rate, hertz_force
 
@@ -41,13 +42,13 @@ from vf_gym.model.contact import contact_forces, contact_point, gap_rate, hertz_
 LAW_OPEN, LAW_CONTACT, LAW_EITHER = 0, 1, 2
 
 
-@njit(cache=True, inline=into_lanes, forceinline=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def lerp(a, b, s):
     """a + s (b − a): the value a fraction s of the way from a to b."""
     return a + s * (b - a)
 
 
-@njit(cache=True, inline=into_lanes, forceinline=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def mass_inverse(M, rho, k15a, k16a, k15b, k16b):
     """(M − ρ K_acc)⁻¹ row-major: the open-glottis effective mass with the added-mass
     terms K15, K16 of the two force integrals (Eqs. 12–13) moved to the left-hand side."""
@@ -59,7 +60,7 @@ def mass_inverse(M, rho, k15a, k16a, k15b, k16b):
     return (m22 * inv, -m12 * inv, -m21 * inv, m11 * inv)
 
 
-@njit(cache=True, inline=into_lanes, forceinline=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def aero_sum(k, U0, U02, V1, V2, Z1, Z2):
     """Σ_{i≤14} K_i(U0) term_i of one block of shape coefficients ``k`` (Eqs. 11–13).
 
@@ -72,14 +73,14 @@ def aero_sum(k, U0, U02, V1, V2, Z1, Z2):
     return U02 * s2 + U0 * s1 + s0
 
 
-@njit(cache=True, inline=into_lanes, forceinline=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def gap_delta(V1, V2, G, H0):
     """(δ, x_max): δ = y_max − H0, the overlap of the surface with the midline (Eq. 19)."""
     x, y = contact_point(V1, V2, G[2], G[3], G[0], G[1])
     return y - H0, x
 
 
-@njit(cache=True, inline=into_lanes, forceinline=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def accel(V1, V2, Z1, Z2, law, contact, c, U0, P, H0):
     """V̈ = (ψ1, ψ2) of Eq. 27 under ``law``, with (F_H, δ, x_max): (a1, a2, F_H, δ, x_max).
 
@@ -113,7 +114,7 @@ def accel(V1, V2, Z1, Z2, law, contact, c, U0, P, H0):
     return (c1 if pick else o1), (c2 if pick else o2), (fh if pick else 0.0), delta, x
 
 
-@njit(cache=True, inline=into_lanes, forceinline=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def first_stage(V1, V2, Z1, Z2, law, contact, c, U0, P, H0):
     """:func:`accel` of a sub-step's start state with what the trace and the
     cycle maxima need: (A1, A2, S, F_H, δ, x_max), S the glottal area
@@ -124,7 +125,7 @@ def first_stage(V1, V2, Z1, Z2, law, contact, c, U0, P, H0):
     return A1, A2, S, max(fh, 0.0), delta, x
 
 
-@njit(cache=True, inline=into_lanes, forceinline=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def probe_pressure(V1, V2, Z1, Z2, A1, A2, law, contact, rho, kp, U0, P, x, xp):
     """The pressure at the probe x_p: Eq. 11 with the probe block ``kp`` (16
     coefficients, the last two multiplying V̈) when open; P_sub where the
@@ -137,7 +138,7 @@ def probe_pressure(V1, V2, Z1, Z2, A1, A2, law, contact, rho, kp, U0, P, x, xp):
     return pc if pick else po
 
 
-@njit(cache=True, inline=into_lanes, forceinline=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def rk4_step(V1, V2, Z1, Z2, A1, A2, dt, law, contact, c, U0, P, H0):
     """One classical RK4 step of Eq. 27 of length dt from the first-stage accelerations (A1, A2)."""
     h2 = 0.5 * dt
@@ -158,14 +159,14 @@ def rk4_step(V1, V2, Z1, Z2, A1, A2, dt, law, contact, c, U0, P, H0):
     return nV1, nV2, nZ1, nZ2
 
 
-@njit(cache=True, inline=into_lanes, forceinline=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def switched(contact, delta):
     """Whether δ at the end of a sub-step contradicts the mode: the glottis closed (δ > 0 while
     open) or opened (δ < 0 in contact)."""
     return ((delta < 0.0) & contact) | ((delta > 0.0) & (not contact))
 
 
-@njit(cache=True, inline=into_lanes, forceinline=True)
+@njit(cache=True, error_model="numpy", forceinline=True)
 def write_trace(buf, o, stride, t, V1, V2, Z1, Z2, S, p, FH, mode):
     """A trace row (layout TR_*) into ``buf`` at o + column × stride."""
     buf[o + TR_T * stride] = t
