@@ -158,7 +158,7 @@ for _k, _f in enumerate(_FEATURES):
     _write_features = _link(_write_features, _f[1], _k)
 
 
-@njit(inline="always")
+@njit(cache=True)
 def observe(rec, st, trace, widx, olo, ohi, obs):
     """Write the observation row ``obs`` from the step record ``rec`` and the step's trace."""
     _write_features(rec, st, obs)

@@ -59,7 +59,7 @@ from vf_gym.sim.regimes import IRREGULAR, REGULAR, REST
 C, P, R, S = CONTROL, PARAMS, RECORD, SETTINGS
 
 
-@njit(inline="always")
+@njit(cache=True)
 def record_step(y, fv, par, ctrl, trace, events, trk, st, rec, p_b, g_b, s_b, mode0, t0, status, nrec, nev):
     """Stage 4: the step record of one fold after the kernel call that started
     in mode ``mode0`` at time ``t0`` and returned (status, nrec, nev)."""
