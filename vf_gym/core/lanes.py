@@ -222,7 +222,9 @@ def _lockstep_body(L, k, s, tau, mixed):
     evaluated.  It is a compile-time constant of the two ``_lockstep_*``
     entry points, so each is one branch-free vector loop.
     """
-    law = LAW_EITHER if mixed else LAW_OPEN
+    # np.int64, np.bool_: not literals, so that the functions of vf_gym.core.rhs compile once for
+    # both lockstep loops and the scalar kernel (LLVM still folds the constant law after inlining)
+    law = np.int64(LAW_EITHER if mixed else LAW_OPEN)
     fb = R_FOLD
     for j in range(W):
         c = _coefficients(L, j)
@@ -230,7 +232,7 @@ def _lockstep_body(L, k, s, tau, mixed):
         V2 = L[R_V2 * W + j]
         Z1 = L[R_Z1 * W + j]
         Z2 = L[R_Z2 * W + j]
-        m = (L[R_MODE * W + j] > 0.5) if mixed else False
+        m = np.bool_(L[R_MODE * W + j] > 0.5) if mixed else np.bool_(False)
         P = lerp(L[R_PA * W + j], L[R_PB * W + j], s)
         H0 = L[(fb + F_amax) * W + j] + lerp(L[R_GA * W + j], L[R_GB * W + j], s)
         U0 = inlet_velocity(P, H0, L[(fb + F_aL) * W + j], c[4])
@@ -294,7 +296,7 @@ def _lockstep_probe(L):
             L[(tb + TR_Z2) * W + j],
             L[R_A1 * W + j],
             L[R_A2 * W + j],
-            LAW_EITHER,
+            np.int64(LAW_EITHER),
             L[(tb + TR_MODE) * W + j] > 0.5,
             L[(fb + F_rho) * W + j],
             kp,

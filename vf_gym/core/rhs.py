@@ -17,6 +17,9 @@ Why ``forceinline`` (LLVM's inlining) and not numba's ``inline="always"``:
 numba inlines by re-reading and re-typing the function at every call site and
 every level of nesting, which was most of the cold compile (the first run);
 compiled once per signature and inlined by LLVM, the machine code is the same.
+(One exception, :func:`into_probe_loop`: numba inlines :func:`aero_sum` and
+:func:`probe_pressure` into the lane kernel's probe loop, which LLVM otherwise
+unrolls rather than vectorises.)
 Even so the functions here call few others, and a force law that a call does
 not need sits in an ``if`` on ``law`` rather than in a second copy.
 
@@ -42,6 +45,15 @@ from vf_gym.model.contact import contact_forces, contact_point, gap_rate, hertz_
 LAW_OPEN, LAW_CONTACT, LAW_EITHER = 0, 1, 2
 
 
+def into_probe_loop(expr, caller_ir, callee_ir) -> bool:
+    """numba's ``inline=`` cost model of :func:`aero_sum` and :func:`probe_pressure`: inlined by
+    numba (at IR level) into the lane kernel's probe loop (``vf_gym.core.lanes._lockstep_probe``)
+    only.  As calls that LLVM inlines, LLVM unrolls that 4-lane loop instead of vectorising it
+    (seen in its machine code); everywhere else the calls vectorise or need not."""
+    f = caller_ir.func_id
+    return f.modname == "vf_gym.core.lanes" and f.func_qualname == "_lockstep_probe"
+
+
 @njit(cache=True, error_model="numpy", forceinline=True)
 def lerp(a, b, s):
     """a + s (b − a): the value a fraction s of the way from a to b."""
@@ -60,7 +72,7 @@ def mass_inverse(M, rho, k15a, k16a, k15b, k16b):
     return (m22 * inv, -m12 * inv, -m21 * inv, m11 * inv)
 
 
-@njit(cache=True, error_model="numpy", forceinline=True)
+@njit(cache=True, error_model="numpy", forceinline=True, inline=into_probe_loop)
 def aero_sum(k, U0, U02, V1, V2, Z1, Z2):
     """Σ_{i≤14} K_i(U0) term_i of one block of shape coefficients ``k`` (Eqs. 11–13).
 
@@ -125,7 +137,7 @@ def first_stage(V1, V2, Z1, Z2, law, contact, c, U0, P, H0):
     return A1, A2, S, max(fh, 0.0), delta, x
 
 
-@njit(cache=True, error_model="numpy", forceinline=True)
+@njit(cache=True, error_model="numpy", forceinline=True, inline=into_probe_loop)
 def probe_pressure(V1, V2, Z1, Z2, A1, A2, law, contact, rho, kp, U0, P, x, xp):
     """The pressure at the probe x_p: Eq. 11 with the probe block ``kp`` (16
     coefficients, the last two multiplying V̈) when open; P_sub where the

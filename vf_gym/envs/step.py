@@ -177,7 +177,7 @@ def finish_step(
         ctrl[C.prev_action0 + i] = ctrl[C.action0 + i]
 
 
-@njit(cache=True)
+@njit(inline="always")
 def step_row(
     y,
     fv,
@@ -198,7 +198,10 @@ def step_row(
     olo,
     ohi,
 ):
-    """One control step of one fold (see the module docstring). Returns the kernel status."""
+    """One control step of one fold (see the module docstring). Returns the kernel status.
+
+    Inlined by numba into :func:`step_single`, its one caller: compiled on its own, it cost
+    the first run one more LLVM pass over all the code it calls."""
     p_a, p_b, g_a, g_b, s_b = commands(fv, par, ctrl, sha, shb, tedges, tcoef, st)
     mode0 = y[kn.IMODE]
     t0 = y[kn.ITIME]
