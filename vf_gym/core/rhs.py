@@ -1,25 +1,32 @@
 """The one right-hand side of Eq. 27 and the RK4 step over it, for both kernels.
 
-Every function here is a scalar ``@njit(cache=True, error_model="numpy",
-forceinline=True)`` function over floats and tuples of floats.  LLVM inlines
-them into their callers, so the scalar kernel (:mod:`vf_gym.core.kernel`) and
-the SIMD lane kernel (:mod:`vf_gym.core.lanes`) evaluate the force laws with
-the very same operations in the same order: the two kernels agree bit for bit
-by construction (tests/test_kernel_lanes.py checks it), and the lane kernel's
-loop over its folds still vectorises, because nothing here branches on data
-(a force law is chosen by a select, or by ``law``, which is a compile-time
-constant in the vector loop) and, with ``error_model="numpy"``, no division
-carries numba's division-by-zero branch (no divisor here is zero for a
-validated :class:`~vf_gym.model.params.FoldParams`; a zero one would give inf
-or nan rather than raise ZeroDivisionError).
+Every function here is a scalar ``@njit(cache=True)`` function over floats
+and tuples of floats, inlined into its callers, so the scalar kernel
+(:mod:`vf_gym.core.kernel`) and the SIMD lane kernel (:mod:`vf_gym.core.lanes`)
+evaluate the force laws with the very same operations in the same order: the
+two kernels agree bit for bit by construction (tests/test_kernel_lanes.py
+checks it), and the lane kernel's loop over its folds still vectorises,
+because nothing here branches on data (a force law is chosen by a select, or
+by ``law``, which is a constant in the vector loop).
 
-Why ``forceinline`` (LLVM's inlining) and not numba's ``inline="always"``:
-numba inlines by re-reading and re-typing the function at every call site and
-every level of nesting, which was most of the cold compile (the first run);
-compiled once per signature and inlined by LLVM, the machine code is the same.
-(One exception, :func:`into_probe_loop`: numba inlines :func:`aero_sum` and
-:func:`probe_pressure` into the lane kernel's probe loop, which LLVM otherwise
-unrolls rather than vectorises.)
+Who inlines them:
+
+* the three large ones (:func:`accel`, :func:`first_stage`, :func:`rk4_step`)
+  are ``forceinline=True``: numba compiles each once per signature and LLVM
+  inlines the machine code into every caller.  numba's own ``inline="always"``
+  re-reads and re-types a function at every call site and every level of
+  nesting (rk4_step holds three accel, each its contact and aerodynamic
+  terms), which was most of the cold compile (the first run).  They compile
+  with ``error_model="numpy"``, so that no division carries numba's
+  division-by-zero branch, which would stop the lane kernel's vectoriser (no
+  divisor is zero for a validated :class:`~vf_gym.model.params.FoldParams`;
+  a zero one gives inf or nan instead of ZeroDivisionError);
+* the small ones are ``inline="always"``: numba inlines them at their few
+  call sites, cheaper than compiling each on its own; the lane kernel's probe
+  loop (``lanes._lockstep_probe``) also vectorises only with
+  :func:`probe_pressure` and :func:`aero_sum` inlined by numba (as calls
+  inlined by LLVM, LLVM unrolls that loop instead).
+
 Even so the functions here call few others, and a force law that a call does
 not need sits in an ``if`` on ``law`` rather than in a second copy.
 
@@ -45,22 +52,13 @@ from vf_gym.model.contact import contact_forces, contact_point, gap_rate, hertz_
 LAW_OPEN, LAW_CONTACT, LAW_EITHER = 0, 1, 2
 
 
-def into_probe_loop(expr, caller_ir, callee_ir) -> bool:
-    """numba's ``inline=`` cost model of :func:`aero_sum` and :func:`probe_pressure`: inlined by
-    numba (at IR level) into the lane kernel's probe loop (``vf_gym.core.lanes._lockstep_probe``)
-    only.  As calls that LLVM inlines, LLVM unrolls that 4-lane loop instead of vectorising it
-    (seen in its machine code); everywhere else the calls vectorise or need not."""
-    f = caller_ir.func_id
-    return f.modname == "vf_gym.core.lanes" and f.func_qualname == "_lockstep_probe"
-
-
-@njit(cache=True, error_model="numpy", forceinline=True)
+@njit(cache=True, inline="always")
 def lerp(a, b, s):
     """a + s (b − a): the value a fraction s of the way from a to b."""
     return a + s * (b - a)
 
 
-@njit(cache=True, error_model="numpy", forceinline=True)
+@njit(cache=True, inline="always")
 def mass_inverse(M, rho, k15a, k16a, k15b, k16b):
     """(M − ρ K_acc)⁻¹ row-major: the open-glottis effective mass with the added-mass
     terms K15, K16 of the two force integrals (Eqs. 12–13) moved to the left-hand side."""
@@ -72,7 +70,7 @@ def mass_inverse(M, rho, k15a, k16a, k15b, k16b):
     return (m22 * inv, -m12 * inv, -m21 * inv, m11 * inv)
 
 
-@njit(cache=True, error_model="numpy", forceinline=True, inline=into_probe_loop)
+@njit(cache=True, inline="always")
 def aero_sum(k, U0, U02, V1, V2, Z1, Z2):
     """Σ_{i≤14} K_i(U0) term_i of one block of shape coefficients ``k`` (Eqs. 11–13).
 
@@ -85,7 +83,7 @@ def aero_sum(k, U0, U02, V1, V2, Z1, Z2):
     return U02 * s2 + U0 * s1 + s0
 
 
-@njit(cache=True, error_model="numpy", forceinline=True)
+@njit(cache=True, inline="always")
 def gap_delta(V1, V2, G, H0):
     """(δ, x_max): δ = y_max − H0, the overlap of the surface with the midline (Eq. 19)."""
     x, y = contact_point(V1, V2, G[2], G[3], G[0], G[1])
@@ -137,7 +135,7 @@ def first_stage(V1, V2, Z1, Z2, law, contact, c, U0, P, H0):
     return A1, A2, S, max(fh, 0.0), delta, x
 
 
-@njit(cache=True, error_model="numpy", forceinline=True, inline=into_probe_loop)
+@njit(cache=True, inline="always")
 def probe_pressure(V1, V2, Z1, Z2, A1, A2, law, contact, rho, kp, U0, P, x, xp):
     """The pressure at the probe x_p: Eq. 11 with the probe block ``kp`` (16
     coefficients, the last two multiplying V̈) when open; P_sub where the
@@ -171,14 +169,14 @@ def rk4_step(V1, V2, Z1, Z2, A1, A2, dt, law, contact, c, U0, P, H0):
     return nV1, nV2, nZ1, nZ2
 
 
-@njit(cache=True, error_model="numpy", forceinline=True)
+@njit(cache=True, inline="always")
 def switched(contact, delta):
     """Whether δ at the end of a sub-step contradicts the mode: the glottis closed (δ > 0 while
     open) or opened (δ < 0 in contact)."""
     return ((delta < 0.0) & contact) | ((delta > 0.0) & (not contact))
 
 
-@njit(cache=True, error_model="numpy", forceinline=True)
+@njit(cache=True, inline="always")
 def write_trace(buf, o, stride, t, V1, V2, Z1, Z2, S, p, FH, mode):
     """A trace row (layout TR_*) into ``buf`` at o + column × stride."""
     buf[o + TR_T * stride] = t
