@@ -1,19 +1,34 @@
 """The one right-hand side of Eq. 27 and the RK4 step over it, for both kernels.
 
-Every function here is a scalar ``@njit(cache=True, inline="always")``
-function over floats and tuples of floats.  numba inlines them into their
-callers, so the scalar kernel (:mod:`vf_gym.core.kernel`) and the SIMD lane
-kernel (:mod:`vf_gym.core.lanes`) evaluate the force laws with the very same
-operations in the same order: the two kernels agree bit for bit by
-construction (tests/test_kernel_lanes.py checks it), and the lane kernel's
-loop over its folds still vectorises, because nothing here branches on data
-(a force law is chosen by a select, or by ``law``, which is a compile-time
-constant in the vector loop).
+Every function here is a scalar ``@njit(cache=True)`` function over floats
+and tuples of floats, inlined into its callers, so the scalar kernel
+(:mod:`vf_gym.core.kernel`) and the SIMD lane kernel (:mod:`vf_gym.core.lanes`)
+evaluate the force laws with the very same operations in the same order: the
+two kernels agree bit for bit by construction (tests/test_kernel_lanes.py
+checks it), and the lane kernel's loop over its folds still vectorises,
+because nothing here branches on data (a force law is chosen by a select, or
+by ``law``, which is a constant in the vector loop).
 
-numba inlines an ``inline="always"`` function by re-reading its bytecode at
-every call site, which costs compile time per site and per level of
-nesting: so the functions here call few others, and a force law that a call
-does not need sits in an ``if`` on ``law`` rather than in a second copy.
+Who inlines them:
+
+* the three large ones (:func:`accel`, :func:`first_stage`, :func:`rk4_step`)
+  are ``forceinline=True``: numba compiles each once per signature and LLVM
+  inlines the machine code into every caller.  numba's own ``inline="always"``
+  re-reads and re-types a function at every call site and every level of
+  nesting (rk4_step holds three accel, each its contact and aerodynamic
+  terms), which was most of the cold compile (the first run).  They compile
+  with ``error_model="numpy"``, so that no division carries numba's
+  division-by-zero branch, which would stop the lane kernel's vectoriser (no
+  divisor is zero for a validated :class:`~vf_gym.model.params.FoldParams`;
+  a zero one gives inf or nan instead of ZeroDivisionError);
+* the small ones are ``inline="always"``: numba inlines them at their few
+  call sites, cheaper than compiling each on its own; the lane kernel's probe
+  loop (``lanes._lockstep_probe``) also vectorises only with
+  :func:`probe_pressure` and :func:`aero_sum` inlined by numba (as calls
+  inlined by LLVM, LLVM unrolls that loop instead).
+
+Even so the functions here call few others, and a force law that a call does
+not need sits in an ``if`` on ``law`` rather than in a second copy.
 
 The coefficients of one sub-step travel as one tuple ``c``:
 
@@ -75,7 +90,7 @@ def gap_delta(V1, V2, G, H0):
     return y - H0, x
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", forceinline=True)
 def accel(V1, V2, Z1, Z2, law, contact, c, U0, P, H0):
     """V̈ = (ψ1, ψ2) of Eq. 27 under ``law``, with (F_H, δ, x_max): (a1, a2, F_H, δ, x_max).
 
@@ -109,7 +124,7 @@ def accel(V1, V2, Z1, Z2, law, contact, c, U0, P, H0):
     return (c1 if pick else o1), (c2 if pick else o2), (fh if pick else 0.0), delta, x
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", forceinline=True)
 def first_stage(V1, V2, Z1, Z2, law, contact, c, U0, P, H0):
     """:func:`accel` of a sub-step's start state with what the trace and the
     cycle maxima need: (A1, A2, S, F_H, δ, x_max), S the glottal area
@@ -133,7 +148,7 @@ def probe_pressure(V1, V2, Z1, Z2, A1, A2, law, contact, rho, kp, U0, P, x, xp):
     return pc if pick else po
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", forceinline=True)
 def rk4_step(V1, V2, Z1, Z2, A1, A2, dt, law, contact, c, U0, P, H0):
     """One classical RK4 step of Eq. 27 of length dt from the first-stage accelerations (A1, A2)."""
     h2 = 0.5 * dt

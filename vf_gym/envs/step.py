@@ -58,7 +58,7 @@ from vf_gym.sim.regimes import IRREGULAR, REGULAR, REST
 C, P, R, S = CONTROL, PARAMS, RECORD, SETTINGS
 
 
-@njit(inline="always")
+@njit(cache=True)
 def record_step(y, fv, par, ctrl, trace, events, trk, st, rec, p_b, g_b, s_b, mode0, t0, status, nrec, nev):
     """Stage 4: the step record of one fold after the kernel call that started
     in mode ``mode0`` at time ``t0`` and returned (status, nrec, nev)."""
@@ -187,7 +187,7 @@ def finish_step(
         ctrl[C.prev_action0 + i] = ctrl[C.action0 + i]
 
 
-@njit(cache=True)
+@njit(inline="always")
 def step_row(
     y,
     fv,
@@ -209,7 +209,10 @@ def step_row(
     ohi,
     fidx,
 ):
-    """One control step of one fold (see the module docstring). Returns the kernel status."""
+    """One control step of one fold (see the module docstring). Returns the kernel status.
+
+    Inlined by numba into :func:`step_single`, its one caller: compiled on its own, it cost
+    the first run one more LLVM pass over all the code it calls."""
     p_a, p_b, g_a, g_b, s_b = commands(fv, par, ctrl, sha, shb, tedges, tcoef, st)
     mode0 = y[kn.IMODE]
     t0 = y[kn.ITIME]
