@@ -56,7 +56,7 @@ def test_fair_protocol_episodes_are_distinct_and_in_range(env_id):
     if moving:
         return
     for _, o in eps:
-        lo, hi = cfg.target_band(o["f1"])
+        lo, hi = cfg.target_band(o["f1"], o["f2"])
         assert lo <= o["target"] <= hi
     # the targets cover the band, not a grid: the 30 draws spread over more than 10 cells
     pos = [ev.band_position(cfg, o) for _, o in eps]
