@@ -1,7 +1,8 @@
 """Train and evaluate algorithms × tasks × seeds, one record per run; summarise with rliable.
 
     python agents/benchmark.py [run] --out runs/benchmark [--algos ppo,sac,td3,recurrentppo] \
-        [--envs vf_gym/HoldPitch-v0,...] [--seeds 5] [--steps 1000000] [--eval-episodes 100] \
+        [--envs vf_gym/HoldPitch-v0,...] [--seeds 5] [--steps ppo=200000,sac=2000,...] \
+        [--eval-episodes 50] \
         [--executor serial|process|dask] [--workers 2] [--scheduler HOST:PORT] [--quick]
     python agents/benchmark.py summarize runs/benchmark [--md FILE] [--figure FILE]
 
@@ -11,7 +12,9 @@ One run is (algorithm, task, seed): train ``--steps`` env steps from seed
 ``seed`` (SB3's ``set_random_seed`` and the env rows' seeds ``seed + i``),
 then evaluate the deterministic policy on the fair protocol
 (:mod:`vf_gym.agents.protocol`, ``--eval-episodes`` held-out episodes from
-seed 10 000).  The run's score is the fraction of time within ±20 cents
+seed 10 000).  ``--steps`` is one budget for every algorithm (``N``) or one
+per algorithm (``ppo=100000,sac=2000``; an algorithm not named keeps its
+default; ``N,sac=2000`` gives N to the others).  The run's score is the fraction of time within ±20 cents
 (``frac_within_20_cents``, in [0, 1]); the record keeps every protocol
 metric.  Algorithms (``ALGOS``, hyperparameters in ``HYPER``): PPO (the
 shipped ``PPOConfig`` of ``agents/train_ppo.py``: 16 rows of the native
@@ -43,9 +46,31 @@ Summary
 ``summarize DIR`` reads the records alone: per algorithm and task the IQM of
 the score over seeds with a 95 % stratified-bootstrap confidence interval
 (``rliable.library.get_interval_estimates`` with
-``rliable.metrics.aggregate_iqm``, 2000 resamples, seeded), the IQM over all
+``rliable.metrics.aggregate_iqm``, 2000 resamples; seeded through numpy's
+global generator, which rliable's resampling draws from, so the same records
+give the same intervals), the IQM over all
 tasks, a markdown table (``--md``) and a performance profile figure
 (``rliable.plot_utils.plot_performance_profiles``, ``--figure``).
+
+The default grid
+----------------
+4 algorithms × the 3 registered ids × seeds 0-4 = 60 runs, with the budgets
+``DEFAULT_STEPS`` (PPO 200 000 env steps, SAC 2 000, TD3 2 000,
+RecurrentPPO 4 096 = one rollout and one update) and 50 evaluation episodes
+per run.  The
+budgets are set by wall time, not by steps: they give runs of roughly
+comparable training time on this machine (medians 24-57 s on a shared
+core), because an off-policy env step costs one gradient step (SAC, TD3:
+55-83 steps/s on one torch thread) and a RecurrentPPO rollout of 4096 steps
+with its 10 epochs over LSTM sequences 24-40 s, against PPO's 3 500 steps/s.
+So the grid compares the algorithms at equal small compute, not at
+convergence (the shipped PPO policies take 1-3 M steps).  Wall time of the
+default grid (agents/README.md, "Benchmark"): 48.8 min with
+``--executor process --workers 1`` on the 2-core machine shared with five
+other jobs; with ``--workers 2`` on two free cores about half (an estimate,
+not measured).  The full grid
+at ``--steps 1000000 --eval-episodes 100``, extrapolated from those records:
+about 165 core-hours, 3.4 days on 2 cores; SAC and TD3 are 77 % of it.
 
 ``--quick`` is the preset of the tests: 2 algorithms (ppo, sac), 1 task, 2
 seeds, tiny training (256 steps) and 2 evaluation episodes.
@@ -54,6 +79,7 @@ seeds, tiny training (256 steps) and 2 evaluation episodes.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import platform
@@ -65,9 +91,10 @@ from pathlib import Path
 import numpy as np
 
 ALGOS = ("ppo", "sac", "td3", "recurrentppo")
-DEFAULT_STEPS = 1_000_000
+#: the default grid's training budget per algorithm (env steps; see the module docstring for its wall time)
+DEFAULT_STEPS = {"ppo": 200_000, "sac": 2_000, "td3": 2_000, "recurrentppo": 4_096}
 DEFAULT_SEEDS = 5
-DEFAULT_EVAL_EPISODES = 100
+DEFAULT_EVAL_EPISODES = 50
 SCORE = "frac_within_20_cents"
 #: hyperparameters per algorithm; "n_envs" rows of the native vector env, the rest are SB3 arguments
 #: (``net_arch`` and ``log_std_init`` go to policy_kwargs, ``lr_final_frac`` is a linear decay of the
@@ -297,30 +324,56 @@ def run_one(t: dict) -> dict:
     return rec
 
 
+def parse_steps(text: str) -> dict:
+    """``--steps``: ``N`` (every algorithm), ``algo=N,...`` (the others keep DEFAULT_STEPS) or both,
+    ``N,algo=N`` (N for the algorithms not named).  Returns {algo: steps} over ALGOS."""
+    base, per = dict(DEFAULT_STEPS), {}
+    for item in _csv(text):
+        k, eq, v = item.rpartition("=")
+        try:
+            n = int(v.replace("_", ""))
+        except ValueError:
+            raise ValueError(f"--steps item {item!r}: expected N or algo=N with N an integer") from None
+        if not eq:
+            base = {a: n for a in ALGOS}
+        elif k.strip() in ALGOS:
+            per[k.strip()] = n
+        else:
+            raise ValueError(
+                f"--steps item {item!r}: algo {k!r} is unknown; expected one of {', '.join(ALGOS)}"
+            )
+    return {**base, **per}
+
+
 def make_tasks(
     out: str | Path,
     algos=ALGOS,
     envs=None,
     seeds: int | list = DEFAULT_SEEDS,
-    steps: int = DEFAULT_STEPS,
+    steps: int | dict | None = None,
     eval_episodes: int = DEFAULT_EVAL_EPISODES,
     hyper: dict | None = None,
 ) -> list[dict]:
-    """The grid's tasks, algorithm-major; ``hyper`` overrides HYPER entries per algorithm."""
+    """The grid's tasks, algorithm-major; ``steps`` is one budget for every algorithm or {algo: steps}
+    (missing algorithms: DEFAULT_STEPS); ``hyper`` overrides HYPER entries per algorithm."""
     from vf_gym.envs import ENV_IDS
 
     envs = list(envs or ENV_IDS)
     seeds = list(range(seeds)) if isinstance(seeds, int) else list(seeds)
+    if steps is None:
+        steps = {}
+    steps = {**DEFAULT_STEPS, **steps} if isinstance(steps, dict) else {a: steps for a in ALGOS}
     bad = [a for a in algos if a not in ALGOS]
     if bad:
         raise ValueError(f"algos {bad} are unknown; expected among {', '.join(ALGOS)}")
     bad = [e for e in envs if e not in ENV_IDS]
     if bad:
         raise ValueError(f"envs {bad} are not registered vf_gym ids; expected among {', '.join(ENV_IDS)}")
-    if steps < 1 or eval_episodes < 1 or not seeds:
+    low = {a: steps[a] for a in algos if steps[a] < 1}
+    if low or eval_episodes < 1 or not seeds:
         raise ValueError(
-            f"steps = {steps}, eval_episodes = {eval_episodes}, seeds = {seeds}: expected steps >= 1, "
-            "eval_episodes >= 1 and at least one seed"
+            f"steps = {low or steps}, eval_episodes = {eval_episodes}, seeds = {seeds}: expected steps >= 1 "
+            "for every algorithm, eval_episodes >= 1 and at least one seed"
         )
     tasks = []
     for a in algos:
@@ -332,7 +385,7 @@ def make_tasks(
                         "algo": a,
                         "env": e,
                         "seed": int(s),
-                        "steps": int(steps),
+                        "steps": int(steps[a]),
                         "eval_episodes": int(eval_episodes),
                         "hyper": hp,
                         "out": str(out),
@@ -391,6 +444,19 @@ def import_rliable():
     return library, metrics
 
 
+@contextlib.contextmanager
+def _seeded_global_rng(seed: int):
+    """numpy's global generator seeded with ``seed``, restored afterwards: rliable's StratifiedBootstrap
+    draws its resamples with ``np.random.choice`` (``update_indices``), whatever ``random_state`` it is
+    given, so only this makes the intervals reproducible."""
+    state = np.random.get_state()  # noqa: NPY002 (rliable draws from the global generator)
+    np.random.seed(seed)  # noqa: NPY002 (rliable draws from the global generator)
+    try:
+        yield
+    finally:
+        np.random.set_state(state)  # noqa: NPY002 (rliable draws from the global generator)
+
+
 def load_records(folder: str | Path) -> list[dict]:
     """Every finished record in ``folder`` (temporary files are ignored)."""
     recs = []
@@ -431,8 +497,8 @@ def summarize(folder: str | Path, reps: int = 2000, figure: str | Path | None = 
                 continue
             if mat.size == 0:
                 continue
-            with warnings.catch_warnings():  # arch: random_state is deprecated (rliable passes it on)
-                warnings.simplefilter("ignore", FutureWarning)
+            with warnings.catch_warnings(), _seeded_global_rng(0):
+                warnings.simplefilter("ignore", FutureWarning)  # arch: random_state is deprecated
                 point, ci = rly.get_interval_estimates(
                     {a: mat}, iqm, reps=reps, random_state=np.random.RandomState(0)
                 )
@@ -447,19 +513,49 @@ def summarize(folder: str | Path, reps: int = 2000, figure: str | Path | None = 
                 }
             )
     cols = envs + ["all"]
+
+    def budget(a):  # the training steps and evaluation episodes of an algorithm's records
+        st = sorted({r["steps"] for r in recs if r["algo"] == a and "steps" in r})
+        ep = sorted(
+            {r["eval"]["episodes"] for r in recs if r["algo"] == a and "episodes" in r.get("eval", {})}
+        )
+        return "/".join(f"{x:_}".replace("_", " ") for x in st), "/".join(map(str, ep))
+
     lines = [
         f"IQM of the score ({SCORE}, fair protocol) over seeds, [95 % stratified-bootstrap CI], (runs); "
         "`all`: over every task, seeds common to the tasks.",
         "",
-        "| algorithm | " + " | ".join(short(c) if c != "all" else "all tasks" for c in cols) + " |",
-        "|---|" + "---|" * len(cols),
+        "| algorithm | steps | eval episodes | "
+        + " | ".join(short(c) if c != "all" else "all tasks" for c in cols)
+        + " |",
+        "|---|---|---|" + "---|" * len(cols),
     ]
     for a in algos:
         cells = []
         for c in cols:
             r = next((r for r in rows if r["algo"] == a and r["env"] == c), None)
             cells.append(f"{r['iqm']:.3f} [{r['ci_low']:.3f}, {r['ci_high']:.3f}] ({r['runs']})" if r else "")
-        lines.append(f"| {a} | " + " | ".join(cells) + " |")
+        lines.append(f"| {a} | " + " | ".join([*budget(a), *cells]) + " |")
+    # the wall time of the records, and a linear extrapolation to 1M training steps per run
+    lines += [
+        "",
+        "Wall time of the records (train: `model.learn`; eval: the protocol); "
+        "h per 1M-step run: 10^6 / median steps/s.",
+        "",
+        "| algorithm | runs | train s (median) | steps/s (median) | eval s (median) | total s | "
+        "h per 1M-step run |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for a in algos:
+        ra = [r for r in recs if r["algo"] == a and "train_wall_s" in r]
+        if not ra:
+            continue
+        tr, ev_s = [r["train_wall_s"] for r in ra], [r.get("eval_wall_s", 0.0) for r in ra]
+        sps = float(np.median([r["steps_per_s"] for r in ra]))
+        lines.append(
+            f"| {a} | {len(ra)} | {np.median(tr):.1f} | {sps:.0f} | {np.median(ev_s):.1f} | "
+            f"{sum(tr) + sum(ev_s):.0f} | {1e6 / sps / 3600:.2f} |"
+        )
     md = "\n".join(lines) + "\n"
     if figure:
         _profile_figure(scores, algos, envs, figure, reps)
@@ -487,7 +583,7 @@ def _profile_figure(scores: dict, algos, envs, path, reps: int) -> None:
     def profile(x):  # rly.create_performance_profile's score distribution, with a seeded bootstrap
         return rly.score_distributions(x, tau)
 
-    with warnings.catch_warnings():
+    with warnings.catch_warnings(), _seeded_global_rng(0):
         warnings.simplefilter("ignore", FutureWarning)
         prof, prof_ci = rly.get_interval_estimates(
             score_dict, profile, reps=reps, random_state=np.random.RandomState(0)
@@ -540,7 +636,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--algos", type=_csv, default=None, help=f"comma-separated, among {','.join(ALGOS)}")
     p.add_argument("--envs", type=_csv, default=None, help="comma-separated ids (default: every ENV_IDS)")
     p.add_argument("--seeds", type=int, default=None, help=f"seeds 0..N-1 (default {DEFAULT_SEEDS})")
-    p.add_argument("--steps", type=int, default=None, help=f"training env steps (default {DEFAULT_STEPS})")
+    p.add_argument(
+        "--steps",
+        default=None,
+        help="training env steps: N, or per algorithm algo=N,... (unnamed ones keep the default), or "
+        "N,algo=N (default " + ",".join(f"{k}={v}" for k, v in DEFAULT_STEPS.items()) + ")",
+    )
     p.add_argument("--eval-episodes", type=int, default=None, help=f"default {DEFAULT_EVAL_EPISODES}")
     p.add_argument("--executor", choices=("serial", "process", "dask"), default="serial")
     p.add_argument("--workers", type=int, default=None, help="process pool size (default: every core)")
@@ -555,8 +656,10 @@ def main(argv: list[str] | None = None) -> int:
             algos=a.algos or q.get("algos", ALGOS),
             envs=a.envs or q.get("envs"),
             seeds=a.seeds if a.seeds is not None else q.get("seeds", DEFAULT_SEEDS),
-            steps=a.steps if a.steps is not None else q.get("steps", DEFAULT_STEPS),
-            eval_episodes=a.eval_episodes if a.eval_episodes is not None else q.get("eval_episodes", 100),
+            steps=parse_steps(a.steps) if a.steps is not None else q.get("steps", DEFAULT_STEPS),
+            eval_episodes=a.eval_episodes
+            if a.eval_episodes is not None
+            else q.get("eval_episodes", DEFAULT_EVAL_EPISODES),
             hyper=q.get("hyper"),
         )
         if a.executor == "dask" and not a.scheduler:

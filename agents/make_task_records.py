@@ -96,7 +96,7 @@ def main(argv: list[str] | None = None) -> int:
             f"{name}.vecnormalize.pkl (SB3 VecNormalize.save)",
             "training_curve": f"{name}.progress.csv",
         },
-        "protocol": "fair",
+        "eval_protocol": "fair",
         "eval_command": f"python agents/evaluate.py --env {a.env} --policy {policy} "
         f"--episodes {a.episodes} --json",
         "eval_output": {k: proto["metrics"][k] for k in keys},

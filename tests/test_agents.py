@@ -102,6 +102,59 @@ def test_ppo_smoke_training_rounds_to_whole_rollouts_and_cli(tmp_path, capsys, m
     assert ag.norm_path(ck).name.startswith("ppo_vecnormalize_")
 
 
+def test_frame_stacked_policy_acts_as_sb3s_vecframestack(tmp_path):
+    """A policy trained with frame_stack = 3 runs on the plain env: SB3Policy stacks the observations
+    as VecFrameStack does (zeros, the reset observation last, then one shift per step), so its actions
+    equal the model's on SB3's own stacked and normalised observations."""
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecFrameStack, VecNormalize
+
+    cfg = PPOConfig(total_steps=512, n_envs=2, n_steps=256, batch_size=256, n_epochs=1, frame_stack=3)
+    train(cfg, tmp_path / "run", progress_bar=False)
+    assert json.loads((tmp_path / "run" / "vecnormalize.json").read_text())["frame_stack"] == 3
+    env = gym.make(HOLD)
+    pol = SB3Policy(tmp_path / "run" / "model.zip", env=env)  # the spaces check knows the stack
+    assert pol.norm.frame_stack == 3 and pol.model.observation_space.shape == (36,)
+    ref = VecNormalize.load(
+        str(tmp_path / "run" / "vecnormalize.pkl"), VecFrameStack(DummyVecEnv([lambda: gym.make(HOLD)]), 3)
+    )
+    ref.training = False
+    ref.seed(4)
+    o_ref = ref.reset()
+    obs, _ = env.reset(seed=4)
+    pol.reset(obs)
+    for _ in range(6):
+        a = pol.act(obs)
+        a_ref, _ = pol.model.predict(o_ref, deterministic=True)
+        np.testing.assert_array_equal(a, a_ref[0])
+        obs, *_ = env.step(a)
+        o_ref, *_ = ref.step(a_ref)
+    with pytest.raises(ValueError, match="frame_stack"):
+        train(PPOConfig(total_steps=1, frame_stack=0), tmp_path / "bad", progress_bar=False)
+
+
+def test_init_from_continues_a_run(tmp_path):
+    """``init_from`` starts from a run's weights and normalisation statistics (with a learning rate of
+    ~0 the weights stay, and the statistics go on counting from the run's)."""
+    import pickle
+
+    from stable_baselines3 import PPO
+
+    small = dict(n_envs=2, n_steps=256, batch_size=256, n_epochs=1)
+    train(PPOConfig(total_steps=512, **small), tmp_path / "a", progress_bar=False)
+    cfg = PPOConfig(total_steps=512, init_from=str(tmp_path / "a"), learning_rate=1e-12, seed=3, **small)
+    train(cfg, tmp_path / "b", progress_bar=False)
+    pa = PPO.load(tmp_path / "a" / "model.zip").policy.state_dict()
+    pb = PPO.load(tmp_path / "b" / "model.zip").policy.state_dict()
+    assert all(np.allclose(pa[k].numpy(), pb[k].numpy(), atol=1e-6) for k in pa)
+    fresh = PPO("MlpPolicy", gym.make(HOLD), seed=3).policy.state_dict()
+    assert not np.allclose(fresh["action_net.weight"].numpy(), pb["action_net.weight"].numpy())
+    with open(tmp_path / "a" / "vecnormalize.pkl", "rb") as f:
+        na = pickle.load(f)
+    with open(tmp_path / "b" / "vecnormalize.pkl", "rb") as f:
+        nb = pickle.load(f)
+    assert nb.obs_rms.count > na.obs_rms.count + 500  # 512 more steps counted on top of the run's
+
+
 def test_trained_steps_of_the_default_config():
     # the issue's case: --total-steps 2000 with 16 x 256 = 4096-step rollouts trains one rollout
     assert trained_steps(PPOConfig(total_steps=2000)) == 4096
@@ -212,9 +265,9 @@ def test_pretrained_beats_constant(path):
 @pytest.mark.parametrize("path", PRETRAINED, ids=[p.name for p in PRETRAINED])
 def test_pretrained_evaluation_equals_its_record(path):
     """The shipped record's 100-episode protocol output, bit for bit (the files must not change); the
-    HoldPitch records are of the legacy protocol, the task records say theirs (``"protocol"``)."""
+    protocol is the record's ``eval_protocol`` (the HoldPitch records': the legacy grid)."""
     rec = json.loads(path.with_suffix(".json").read_text())
-    protocol = rec.get("protocol", "legacy")
+    protocol = rec.get("eval_protocol", "legacy")  # the records before the fair protocol: legacy
     assert ev.evaluate(env_of(path), str(path), episodes=100, protocol=protocol)[0] == rec["eval_output"]
 
 
@@ -251,6 +304,8 @@ def test_the_shipped_policies_are_package_data():
             "HoldPitch-v0",
             "HoldPitchRandomFold-v0",
             "HoldPitchTension-v0",
+            "FollowContour-v0",
+            "HoldPitchRandomized-v0",
             "PitchLoudness-v0",
             "SafePhonation-v0",
         )

@@ -14,6 +14,7 @@ import pytest
 pytest.importorskip("stable_baselines3")
 pytest.importorskip("sb3_contrib")
 
+import vf_gym.agents as ag  # noqa: E402
 from vf_gym.agents import protocol as ev  # noqa: E402
 from vf_gym.agents.baselines import load_constants, make_baseline  # noqa: E402
 from vf_gym.cli import evaluate as ev_cli  # noqa: E402
@@ -38,34 +39,28 @@ def test_fair_protocol_episodes_are_distinct_and_in_range(env_id):
     eps = [ev.episode_options(cfg, j) for j in range(30)]
     seeds = [s for s, _ in eps]
     assert seeds == list(range(ev.EVAL_SEED0, ev.EVAL_SEED0 + 30))
-    mfdr = ev.has_mfdr_target(cfg)
-    keys = ("target", "p_lungs", "gap") + (("tension",) if cfg.tension else ())
+    moving = cfg.task_spec.moving_target  # (FollowContour-v0: the env draws its contour from the seed)
+    # (PitchLoudness-v0, SafePhonation-v0: the (F0, MFDR) pairs come from a finite pool of measured ones,
+    # so two episodes may share a target)
+    pool = ev.has_mfdr_target(cfg)
+    keys = (
+        ("p_lungs", "gap") + (("tension",) if cfg.tension else ()) + (() if moving or pool else ("target",))
+    )
     for k in keys:
         vals = [o[k] for _, o in eps]
-        if mfdr and k == "target":
-            # (F0, MFDR) pairs drawn with replacement from the measured pool (thousands of pairs)
-            assert len(set(vals)) >= len(vals) - 2, k
-            continue
         assert len(set(vals)) == len(vals), k  # every episode distinct
-    if mfdr:
-        from vf_gym.envs.tasks import voice_map
-
-        pool = voice_map.load()
-        safe = cfg.task == "safe_phonation"
-        pairs = {
-            (float(pool.f0[k]), float(pool.mfdr[k])) for k in voice_map.targets_pool(cfg, 100.0, 105.0, safe)
-        }
     for _, o in eps:
-        if mfdr:
-            assert (o["target"], o["mfdr_target"]) in pairs
-        else:
-            lo, hi = cfg.target_band(o["f1"])
-            assert lo <= o["target"] <= hi
+        assert ("target" in o) != moving
         assert ev.INIT_P_LUNGS_PA[0] <= o["p_lungs"] <= ev.INIT_P_LUNGS_PA[1]
         assert ev.INIT_GAP_M[0] <= o["gap"] <= ev.INIT_GAP_M[1]
+    if moving:
+        return
+    for _, o in eps:
+        lo, hi = cfg.target_band(o["f1"], o["f2"])
+        assert lo <= o["target"] <= hi
     # the targets cover the band, not a grid: the 30 draws spread over more than 10 cells
     pos = [ev.band_position(cfg, o) for _, o in eps]
-    assert len({min(max(int(p * 10), 0), 9) for p in pos}) >= 7
+    assert len({int(p * 10) for p in pos}) >= 7
     # tuning seeds are other episodes
     tune = [ev.episode_options(cfg, j, seed0=ev.TUNE_SEED0)[1]["target"] for j in range(30)]
     assert not set(tune) & {o["target"] for _, o in eps}
@@ -163,6 +158,28 @@ def test_robustness_table_builds_from_the_rows(tmp_path, capsys):
     assert delayed["env_kwargs"] == {"action_delay": 3} and delayed["metrics"]["episodes"] == 1
     with pytest.raises(SystemExit):
         rb.main(["--rows", "nominal,typo", "--out", str(tmp_path)])
+
+
+def test_generalisation_table_with_chosen_columns_and_a_policy_file(tmp_path, capsys):
+    tuned = tmp_path / "constants.json"
+    tuned.write_text(json.dumps({"chosen": {"half_gap_m": 0.3e-3, "k_i": 0.08}}))
+    pol = str(ag.pretrained_path(HOLD))
+    argv = ["--envs", HOLD, "--episodes", "1", "--out", str(tmp_path), "--table", "generalisation"]
+    argv += ["--rows", "f1-10,randomized", "--columns", "scripted-tuned", "--constants", str(tuned)]
+    assert rb.main(argv + ["--policy", f"mine={pol}"]) == 0
+    md = capsys.readouterr().out
+    assert "| fold | scripted-tuned | mine |" in md and "| f1 −10 % |" in md and "| Randomized-v0 |" in md
+    assert len(list(tmp_path.glob("generalisation_fair__HoldPitch-v0__*.json"))) == 4
+    rec = json.loads((tmp_path / "generalisation_fair__HoldPitch-v0__f1-10__mine.json").read_text())
+    assert rec["policy_file"] == pol and rec["tuning_scale"] == 0.9 and rec["env"] == HOLD
+    other = json.loads(
+        (tmp_path / "generalisation_fair__HoldPitch-v0__randomized__scripted-tuned.json").read_text()
+    )
+    assert other["env"] == "vf_gym/HoldPitchRandomized-v0" and other["scripted_constants"] == "constants.json"
+    for bad in (["--columns", "scripted,typo"], ["--policy", "nameonly"], ["--policy", "scripted=x.zip"]):
+        with pytest.raises(SystemExit) as e:
+            rb.main(["--out", str(tmp_path)] + bad)
+        assert e.value.code == 2
 
 
 # ---------------------------------------------------------------- the tuned baseline
@@ -320,9 +337,48 @@ def test_summary_iqm_and_interval_from_records(tmp_path):
 
 
 def test_benchmark_cli_errors(capsys):
-    for bad in (["--algos", "dqn"], ["--envs", "vf_gym/Nope-v0"], ["--executor", "dask"], ["--steps", "0"]):
+    for bad in (
+        ["--algos", "dqn"],
+        ["--envs", "vf_gym/Nope-v0"],
+        ["--executor", "dask"],
+        ["--steps", "0"],
+        ["--steps", "ppo=100,sac=0"],
+        ["--steps", "dqn=100"],
+        ["--steps", "ppo=lots"],
+    ):
         with pytest.raises(SystemExit) as e:
             bm.main(["--quick", "--out", "/nonexistent/never", *bad])
         assert e.value.code == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and err[0].startswith("benchmark.py: error: "), err
+
+
+def test_steps_per_algorithm_reach_the_tasks(tmp_path):
+    assert bm.parse_steps("5000") == {a: 5000 for a in bm.ALGOS}
+    assert bm.parse_steps("ppo=300_000,sac=4000") == {**bm.DEFAULT_STEPS, "ppo": 300_000, "sac": 4000}
+    assert bm.parse_steps("7000,td3=3000") == {**{a: 7000 for a in bm.ALGOS}, "td3": 3000}
+    tasks = bm.make_tasks(tmp_path, envs=(HOLD,), seeds=1, steps={"ppo": 123, "sac": 45})
+    assert {t["algo"]: t["steps"] for t in tasks} == {**bm.DEFAULT_STEPS, "ppo": 123, "sac": 45}
+    assert {t["steps"] for t in bm.make_tasks(tmp_path, envs=(HOLD,), seeds=1, steps=77)} == {77}
+
+
+def test_summary_intervals_are_reproducible_and_leave_the_global_rng_alone(tmp_path):
+    rng = np.random.default_rng(3)
+    for algo in ("ppo", "sac"):
+        for s in range(5):
+            rec = {"algo": algo, "env": HOLD, "seed": s, "score": float(rng.uniform())}
+            (tmp_path / f"{bm.run_name(algo, HOLD, s)}.json").write_text(json.dumps(rec))
+    np.random.seed(123)  # noqa: NPY002 (rliable draws from the global generator)
+    before = np.random.get_state()[1].copy()  # noqa: NPY002 (rliable draws from the global generator)
+    a = bm.summarize(tmp_path, reps=300)
+    assert np.array_equal(np.random.get_state()[1], before)  # noqa: NPY002 (rliable draws from the global generator)
+    np.random.rand()  # noqa: NPY002 - another global state: the same intervals
+    assert bm.summarize(tmp_path, reps=300)["rows"] == a["rows"]
+    assert any(r["ci_low"] < r["iqm"] < r["ci_high"] for r in a["rows"])
+
+
+@pytest.mark.slow
+def test_readme_benchmark_table_is_the_summary_of_the_shipped_records():
+    md = bm.summarize(REPO / "agents" / "results" / "benchmark")["markdown"]
+    assert md == (REPO / "agents" / "results" / "benchmark" / "summary.md").read_text()
+    assert md in (REPO / "agents" / "README.md").read_text()

@@ -52,6 +52,7 @@ def test_every_task_data_file_is_package_data():
     data = REPO / "vf_gym" / "envs" / "tasks" / "data"
     files = [p.relative_to(REPO / "vf_gym").as_posix() for p in data.iterdir() if p.is_file()]
     assert "envs/tasks/data/voice_map.json" in files
+    assert "envs/tasks/data/randomized_region.json" in files
     missing = [f for f in files if not any(fnmatch.fnmatch(f, g) for g in globs)]
     assert not missing, f"in vf_gym/envs/tasks/data/ but not declared as package data: {missing}"
 

@@ -32,6 +32,10 @@ vf_gym/HoldPitchTension-v0:
   <<: *default
   n_timesteps: !!float 3e6
 
+vf_gym/FollowContour-v0:
+  <<: *default
+  n_timesteps: !!float 2e6
+
 # the shipped policies of these two trained 1.5e6 steps (agents/README.md)
 vf_gym/PitchLoudness-v0:
   <<: *default
@@ -40,3 +44,7 @@ vf_gym/PitchLoudness-v0:
 vf_gym/SafePhonation-v0:
   <<: *default
   n_timesteps: !!float 1.5e6
+
+vf_gym/HoldPitchRandomized-v0:
+  <<: *default
+  n_timesteps: !!float 2e6

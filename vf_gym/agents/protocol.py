@@ -2,7 +2,9 @@
 
 Two protocols share the seeds, the horizon and the metrics (``protocol=``):
 
-* ``"fair"`` (the default): every episode is distinct.  Episode j draws from
+* ``"fair"`` (the default): every episode is distinct.  For a task whose target
+  moves (FollowContour-v0) no target is passed: the env draws its contour
+  from the episode's seed, and ``targets="edge"`` is refused.  Episode j draws from
   ``default_rng(seed0 + j)`` (``seed0`` = ``EVAL_SEED0`` = 10 000, the
   held-out seeds): for envs with ``randomize_tuning`` first f1 and f2/f1 (as
   in the legacy protocol), then the target log-uniformly over the fold's
@@ -51,10 +53,12 @@ Both protocols
 * Metrics pool every control step after the first ``SKIP_S`` = 0.1 s of each
   episode (steps k with k · control_dt > 0.1 s):
 
-  - ``median_abs_cents``, ``p90_abs_cents``: |1200 log2(F0 / target)| with
-    F0 the env's measured ``info["f0_hz"]``; a silent step (not phonating)
-    counts as ``SILENT_CENTS`` = 1200 cents (an octave), which also caps
-    every error;
+  - ``median_abs_cents``, ``p90_abs_cents`` (and, for a task whose target
+    moves, FollowContour-v0, ``rms_abs_cents``, the root mean square,
+    :func:`moving_target_metrics`): |1200 log2(F0 / target)| with F0 the env's
+    measured ``info["f0_hz"]`` and the target that of the step
+    (``info["target_hz"]``); a silent step (not phonating) counts as
+    ``SILENT_CENTS`` = 1200 cents (an octave), which also caps every error;
   - ``frac_within_20_cents``: fraction of steps with |error| ≤ 20 cents;
   - ``frac_nonregular``: fraction of steps phonating in a non-regular regime
     (``info["regime"]`` not ``"regular"``);
@@ -129,6 +133,8 @@ JSON_KEYS = (
     "mean_sigma_max_pa",
     "episodes",
 )
+#: the keys ``evaluate.py --json`` adds for a task whose target moves (FollowContour-v0)
+MOVING_TARGET_KEYS = ("rms_abs_cents",)
 #: the keys :func:`step_metrics` adds on a task with an MFDR target
 MFDR_KEYS = ("median_abs_log2_mfdr", "frac_mfdr_within_0.15", "frac_sigma_over_threshold")
 #: the keys :func:`settling_metrics` adds in the target-schedule mode
@@ -198,10 +204,14 @@ def episode_options(
         raise ValueError(f"protocol = {protocol!r} is unknown; expected one of {', '.join(PROTOCOLS)}")
     if targets not in TARGET_MODES:
         raise ValueError(f"targets = {targets!r} is unknown; expected one of {', '.join(TARGET_MODES)}")
+    if protocol == "legacy" and cfg.task_spec.moving_target:
+        raise ValueError(
+            f"protocol = 'legacy' is HoldPitch's target grid; the task {cfg.task!r} moves its target"
+        )
     seed = seed0 + j
     rng = np.random.default_rng(seed)
     f1, f2 = _fold(cfg, rng, tuning_scale, ratio, f1)
-    lo, hi = cfg.target_band(f1)
+    lo, hi = cfg.target_band(f1, f2)
     if has_mfdr_target(cfg):
         if protocol == "legacy" or targets == "edge":
             raise ValueError(
@@ -219,6 +229,10 @@ def episode_options(
     u = float(rng.uniform())  # drawn in both modes, so the operating point is the same draw
     target = edge_target(lo, hi, j) if targets == "edge" else _log_interp(lo, hi, u)
     opts = {"target": target, "f1": f1, "f2": f2}
+    if cfg.task_spec.moving_target:  # the env draws its own target process from the seed
+        if targets == "edge":
+            raise ValueError(f"targets = 'edge' needs a constant target; the task {cfg.task!r} moves it")
+        del opts["target"]
     for _ in range(redraw + 1):
         p = float(rng.uniform(*INIT_P_LUNGS_PA))
         g = float(rng.uniform(*INIT_GAP_M))
@@ -289,7 +303,7 @@ def _holds(env, cfg, seed: int, opts: dict) -> bool:
 
 def band_position(cfg, options: dict) -> float:
     """Where the episode's target lies in its fold's band, on a log scale: 0 lower edge, 1 upper edge."""
-    lo, hi = cfg.target_band(options["f1"])
+    lo, hi = cfg.target_band(options["f1"], options["f2"])
     return math.log(options["target"] / lo) / math.log(hi / lo)
 
 
@@ -343,7 +357,7 @@ def run_episode(env, policy, seed: int, options: dict, record_area: bool = False
     obs, info = env.reset(seed=seed, options=options)
     policy.reset(obs)
     cfg = env.unwrapped.cfg
-    log = EpisodeLog(options["target"], options["f1"], options["f2"])
+    log = EpisodeLog(options.get("target", info["target_hz"]), options["f1"], options["f2"])
     log.mfdr_target = float(info.get("mfdr_target_lps2", 0.0))
     log.sigma_threshold = float(cfg.sigma_threshold)
     dt = cfg.control_dt
@@ -374,7 +388,7 @@ def run_episode(env, policy, seed: int, options: dict, record_area: bool = False
         k += 1
         log.t.append(k * dt)
         log.f0.append(0.0)
-        log.target_t.append(log.target_t[-1] if log.target_t else options["target"])
+        log.target_t.append(log.target_t[-1] if log.target_t else log.target)
         log.phon.append(False)
         log.regular.append(False)
         log.sigma.append(0.0)
@@ -388,17 +402,30 @@ def _area_trace(u):
     return u.last_area_trace()
 
 
+def _abs_cents(lg: EpisodeLog, m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """|error| [cents] of the steps ``m`` of ``lg`` (silent: SILENT_CENTS, also the cap), and phonating."""
+    f0 = np.asarray(lg.f0)[m]
+    tg = np.asarray(lg.target_t)[m]
+    ph = np.asarray(lg.phon)[m] & (f0 > 0)
+    c = np.full(f0.shape, SILENT_CENTS)
+    c[ph] = np.minimum(np.abs(1200.0 * np.log2(f0[ph] / tg[ph])), SILENT_CENTS)
+    return c, ph
+
+
+def moving_target_metrics(logs: list[EpisodeLog], skip_s: float = SKIP_S) -> dict:
+    """The metrics :func:`evaluate` adds for a task whose target moves (:data:`MOVING_TARGET_KEYS`): the
+    root mean square of the |error| [cents] of :func:`step_metrics`, over the same steps."""
+    c = np.concatenate([_abs_cents(lg, np.asarray(lg.t) > skip_s + 1e-9)[0] for lg in logs])
+    return {"rms_abs_cents": float(np.sqrt(np.mean(c**2)))}
+
+
 def step_metrics(logs: list[EpisodeLog], skip_s: float = SKIP_S) -> dict:
     """The protocol metrics over all steps after ``skip_s`` of every episode in ``logs``."""
     cents, phon, reg, sig = [], [], [], []
     for lg in logs:
         t = np.asarray(lg.t)
         m = t > skip_s + 1e-9
-        f0 = np.asarray(lg.f0)[m]
-        tg = np.asarray(lg.target_t)[m]
-        ph = np.asarray(lg.phon)[m] & (f0 > 0)
-        c = np.full(f0.shape, SILENT_CENTS)
-        c[ph] = np.minimum(np.abs(1200.0 * np.log2(f0[ph] / tg[ph])), SILENT_CENTS)
+        c, ph = _abs_cents(lg, m)
         cents.append(c)
         phon.append(ph)
         reg.append(np.asarray(lg.regular)[m])
@@ -534,11 +561,14 @@ def evaluate(
             seed0=seed0,
         )
         log = run_episode(env, policy, s, opts)
-        log.band_pos = band_position(cfg, opts)
+        log.band_pos = band_position(cfg, {**opts, "target": log.target})
         log.redraws = redraws
         logs.append(log)
     env.close()
-    return step_metrics(logs), logs
+    metrics = step_metrics(logs)
+    if cfg.task_spec.moving_target:
+        metrics.update(moving_target_metrics(logs))
+    return metrics, logs
 
 
 def per_target_rows(logs: list[EpisodeLog], protocol: str = "legacy", targets: str = "band") -> list[dict]:
