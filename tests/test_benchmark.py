@@ -345,7 +345,8 @@ def test_summary_intervals_are_reproducible_and_leave_the_global_rng_alone(tmp_p
 
 
 @pytest.mark.slow
-def test_readme_benchmark_table_is_the_summary_of_the_shipped_records():
-    md = bm.summarize(REPO / "agents" / "results" / "benchmark")["markdown"]
-    assert md == (REPO / "agents" / "results" / "benchmark" / "summary.md").read_text()
+@pytest.mark.parametrize("folder", ["benchmark", "benchmark_sac4k"])
+def test_readme_benchmark_table_is_the_summary_of_the_shipped_records(folder):
+    md = bm.summarize(REPO / "agents" / "results" / folder)["markdown"]
+    assert md == (REPO / "agents" / "results" / folder / "summary.md").read_text()
     assert md in (REPO / "agents" / "README.md").read_text()
