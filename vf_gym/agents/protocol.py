@@ -2,7 +2,9 @@
 
 Two protocols share the seeds, the horizon and the metrics (``protocol=``):
 
-* ``"fair"`` (the default): every episode is distinct.  Episode j draws from
+* ``"fair"`` (the default): every episode is distinct.  For a task whose target
+  moves (FollowContour-v0) no target is passed: the env draws its contour
+  from the episode's seed, and ``targets="edge"`` is refused.  Episode j draws from
   ``default_rng(seed0 + j)`` (``seed0`` = ``EVAL_SEED0`` = 10 000, the
   held-out seeds): for envs with ``randomize_tuning`` first f1 and f2/f1 (as
   in the legacy protocol), then the target log-uniformly over the fold's
@@ -51,17 +53,29 @@ Both protocols
 * Metrics pool every control step after the first ``SKIP_S`` = 0.1 s of each
   episode (steps k with k · control_dt > 0.1 s):
 
-  - ``median_abs_cents``, ``p90_abs_cents``: |1200 log2(F0 / target)| with
-    F0 the env's measured ``info["f0_hz"]``; a silent step (not phonating)
-    counts as ``SILENT_CENTS`` = 1200 cents (an octave), which also caps
-    every error;
+  - ``median_abs_cents``, ``p90_abs_cents`` (and, for a task whose target
+    moves, FollowContour-v0, ``rms_abs_cents``, the root mean square,
+    :func:`moving_target_metrics`): |1200 log2(F0 / target)| with F0 the env's
+    measured ``info["f0_hz"]`` and the target that of the step
+    (``info["target_hz"]``); a silent step (not phonating) counts as
+    ``SILENT_CENTS`` = 1200 cents (an octave), which also caps every error;
   - ``frac_within_20_cents``: fraction of steps with |error| ≤ 20 cents;
   - ``frac_nonregular``: fraction of steps phonating in a non-regular regime
     (``info["regime"]`` not ``"regular"``);
   - ``frac_silent``: fraction of steps not phonating;
   - ``mean_sigma_max_pa``: mean ``info["sigma_max_pa"]`` over phonating steps;
   - a step after a termination (the model's validity left) counts as silent,
-    so failures are paid for over the rest of the horizon.
+    so failures are paid for over the rest of the horizon;
+  - on a task with an MFDR target (``vf_gym/PitchLoudness-v0``,
+    ``vf_gym/SafePhonation-v0``; the fair protocol draws the episode's
+    (F0, MFDR) pair with the task's own draw from the voice map, and passes
+    both as reset options), also ``median_abs_log2_mfdr``: |log2(MFDR /
+    target MFDR)| over the same steps, a silent step counting as
+    ``SILENT_OCTAVES`` = 2 (the MFDR term's cap, which also caps every
+    error); ``frac_mfdr_within_0.15``: the fraction of steps with it <= 0.15;
+    ``frac_sigma_over_threshold``: the fraction of the phonating steps whose
+    ``info["sigma_max_pa"]`` exceeds the env's ``sigma_threshold``.  These
+    tasks have no legacy grid and no edge targets.
 
 Target schedule (env kwarg ``target_schedule_every`` = K): a new target is
 drawn from the band every K steps (from the episode's seeded generator, so it
@@ -106,6 +120,9 @@ HOLD_CHECK_STEPS = 5
 SKIP_S = 0.1
 SILENT_CENTS = 1200.0
 WITHIN_CENTS = 20.0
+#: the MFDR error of a silent step [octaves] (the MFDR reward term's cap), and the tolerance of issue 10
+SILENT_OCTAVES = 2.0
+WITHIN_OCTAVES = 0.15
 #: the keys of ``evaluate.py --json`` (the protocol metrics of :func:`step_metrics`)
 JSON_KEYS = (
     "median_abs_cents",
@@ -116,6 +133,10 @@ JSON_KEYS = (
     "mean_sigma_max_pa",
     "episodes",
 )
+#: the keys ``evaluate.py --json`` adds for a task whose target moves (FollowContour-v0)
+MOVING_TARGET_KEYS = ("rms_abs_cents",)
+#: the keys :func:`step_metrics` adds on a task with an MFDR target
+MFDR_KEYS = ("median_abs_log2_mfdr", "frac_mfdr_within_0.15", "frac_sigma_over_threshold")
 #: the keys :func:`settling_metrics` adds in the target-schedule mode
 SCHEDULE_KEYS = (
     "target_steps",
@@ -153,6 +174,11 @@ def edge_target(lo: float, hi: float, k: int) -> float:
     return (lo * 2.0**-c, lo, hi, hi * 2.0**c)[k % 4]
 
 
+def has_mfdr_target(cfg) -> bool:
+    """Whether the env's task asks for an MFDR (its reward has the MFDR term)."""
+    return "mfdr" in cfg.task_spec.rewards
+
+
 def episode_options(
     cfg,
     j: int,
@@ -178,10 +204,21 @@ def episode_options(
         raise ValueError(f"protocol = {protocol!r} is unknown; expected one of {', '.join(PROTOCOLS)}")
     if targets not in TARGET_MODES:
         raise ValueError(f"targets = {targets!r} is unknown; expected one of {', '.join(TARGET_MODES)}")
+    if protocol == "legacy" and cfg.task_spec.moving_target:
+        raise ValueError(
+            f"protocol = 'legacy' is HoldPitch's target grid; the task {cfg.task!r} moves its target"
+        )
     seed = seed0 + j
     rng = np.random.default_rng(seed)
     f1, f2 = _fold(cfg, rng, tuning_scale, ratio, f1)
-    lo, hi = cfg.target_band(f1)
+    lo, hi = cfg.target_band(f1, f2)
+    if has_mfdr_target(cfg):
+        if protocol == "legacy" or targets == "edge":
+            raise ValueError(
+                f"the task {cfg.task!r} draws (F0, MFDR) pairs from the voice map: it has the fair protocol "
+                "over its targets only (no legacy grid, no edge targets)"
+            )
+        return seed, _mfdr_options(cfg, rng, f1, f2, redraw)
     if protocol == "legacy":
         target = (
             edge_target(lo, hi, j)
@@ -192,6 +229,10 @@ def episode_options(
     u = float(rng.uniform())  # drawn in both modes, so the operating point is the same draw
     target = edge_target(lo, hi, j) if targets == "edge" else _log_interp(lo, hi, u)
     opts = {"target": target, "f1": f1, "f2": f2}
+    if cfg.task_spec.moving_target:  # the env draws its own target process from the seed
+        if targets == "edge":
+            raise ValueError(f"targets = 'edge' needs a constant target; the task {cfg.task!r} moves it")
+        del opts["target"]
     for _ in range(redraw + 1):
         p = float(rng.uniform(*INIT_P_LUNGS_PA))
         g = float(rng.uniform(*INIT_GAP_M))
@@ -200,6 +241,19 @@ def episode_options(
         if cfg.tension:
             opts["tension"] = float(np.clip(rng.uniform(*INIT_TENSION), *cfg.tension_range))
     return seed, opts
+
+
+def _mfdr_options(cfg, rng, f1: float, f2: float, redraw: int) -> dict:
+    """Fair-protocol options of a task with an MFDR target: its own (F0, MFDR) draw, then the
+    operating point as for HoldPitch."""
+    t = cfg.task_spec.draw_targets(rng, cfg, f1, f2)
+    opts = {"target": float(np.atleast_1d(t.f0)[0]), "mfdr_target": float(t.mfdr), "f1": f1, "f2": f2}
+    for _ in range(redraw + 1):
+        opts["p_lungs"] = float(np.clip(rng.uniform(*INIT_P_LUNGS_PA), *cfg.p_range))
+        opts["gap"] = float(np.clip(rng.uniform(*INIT_GAP_M), *cfg.gap_range))
+        if cfg.tension:
+            opts["tension"] = float(np.clip(rng.uniform(*INIT_TENSION), *cfg.tension_range))
+    return opts
 
 
 def feasible_episode(env, j: int, max_redraws: int | None = None, **kw) -> tuple[int, dict, int]:
@@ -249,7 +303,7 @@ def _holds(env, cfg, seed: int, opts: dict) -> bool:
 
 def band_position(cfg, options: dict) -> float:
     """Where the episode's target lies in its fold's band, on a log scale: 0 lower edge, 1 upper edge."""
-    lo, hi = cfg.target_band(options["f1"])
+    lo, hi = cfg.target_band(options["f1"], options["f2"])
     return math.log(options["target"] / lo) / math.log(hi / lo)
 
 
@@ -285,6 +339,12 @@ class EpisodeLog:
     """the target's position in the fold's band, log scale (0 lower edge, 1 upper), set by evaluate"""
     redraws: int = 0
     """how often the fair protocol redrew the initial operating point (feasible_episode), set by evaluate"""
+    mfdr_target: float = 0.0
+    """the episode's target MFDR [l/s^2]; 0: none"""
+    sigma_threshold: float = float("nan")
+    """the env's sigma_threshold [Pa]"""
+    mfdr: list = field(default_factory=list)
+    """measured MFDR of each step [l/s^2]"""
 
 
 def run_episode(env, policy, seed: int, options: dict, record_area: bool = False):
@@ -296,8 +356,11 @@ def run_episode(env, policy, seed: int, options: dict, record_area: bool = False
     """
     obs, info = env.reset(seed=seed, options=options)
     policy.reset(obs)
-    log = EpisodeLog(options["target"], options["f1"], options["f2"])
-    dt = env.unwrapped.cfg.control_dt
+    cfg = env.unwrapped.cfg
+    log = EpisodeLog(options.get("target", info["target_hz"]), options["f1"], options["f2"])
+    log.mfdr_target = float(info.get("mfdr_target_lps2", 0.0))
+    log.sigma_threshold = float(cfg.sigma_threshold)
+    dt = cfg.control_dt
     horizon = env.spec.max_episode_steps if env.spec and env.spec.max_episode_steps else 250
     area = []
     k = 0
@@ -313,6 +376,7 @@ def run_episode(env, policy, seed: int, options: dict, record_area: bool = False
         log.phon.append(bool(info["phonating"]))
         log.regular.append(info["regime"] == "regular")
         log.sigma.append(info["sigma_max_pa"])
+        log.mfdr.append(info["mfdr_lps2"])
         log.actions.append(np.asarray(a, dtype=np.float64).ravel().tolist())
         if record_area:
             area.append(_area_trace(env.unwrapped))
@@ -324,10 +388,11 @@ def run_episode(env, policy, seed: int, options: dict, record_area: bool = False
         k += 1
         log.t.append(k * dt)
         log.f0.append(0.0)
-        log.target_t.append(log.target_t[-1] if log.target_t else options["target"])
+        log.target_t.append(log.target_t[-1] if log.target_t else log.target)
         log.phon.append(False)
         log.regular.append(False)
         log.sigma.append(0.0)
+        log.mfdr.append(0.0)
         log.actions.append([np.nan] * env.action_space.shape[0])
     return (log, area) if record_area else log
 
@@ -337,17 +402,30 @@ def _area_trace(u):
     return u.last_area_trace()
 
 
+def _abs_cents(lg: EpisodeLog, m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """|error| [cents] of the steps ``m`` of ``lg`` (silent: SILENT_CENTS, also the cap), and phonating."""
+    f0 = np.asarray(lg.f0)[m]
+    tg = np.asarray(lg.target_t)[m]
+    ph = np.asarray(lg.phon)[m] & (f0 > 0)
+    c = np.full(f0.shape, SILENT_CENTS)
+    c[ph] = np.minimum(np.abs(1200.0 * np.log2(f0[ph] / tg[ph])), SILENT_CENTS)
+    return c, ph
+
+
+def moving_target_metrics(logs: list[EpisodeLog], skip_s: float = SKIP_S) -> dict:
+    """The metrics :func:`evaluate` adds for a task whose target moves (:data:`MOVING_TARGET_KEYS`): the
+    root mean square of the |error| [cents] of :func:`step_metrics`, over the same steps."""
+    c = np.concatenate([_abs_cents(lg, np.asarray(lg.t) > skip_s + 1e-9)[0] for lg in logs])
+    return {"rms_abs_cents": float(np.sqrt(np.mean(c**2)))}
+
+
 def step_metrics(logs: list[EpisodeLog], skip_s: float = SKIP_S) -> dict:
     """The protocol metrics over all steps after ``skip_s`` of every episode in ``logs``."""
     cents, phon, reg, sig = [], [], [], []
     for lg in logs:
         t = np.asarray(lg.t)
         m = t > skip_s + 1e-9
-        f0 = np.asarray(lg.f0)[m]
-        tg = np.asarray(lg.target_t)[m]
-        ph = np.asarray(lg.phon)[m] & (f0 > 0)
-        c = np.full(f0.shape, SILENT_CENTS)
-        c[ph] = np.minimum(np.abs(1200.0 * np.log2(f0[ph] / tg[ph])), SILENT_CENTS)
+        c, ph = _abs_cents(lg, m)
         cents.append(c)
         phon.append(ph)
         reg.append(np.asarray(lg.regular)[m])
@@ -356,6 +434,7 @@ def step_metrics(logs: list[EpisodeLog], skip_s: float = SKIP_S) -> dict:
     ph = np.concatenate(phon)
     rg = np.concatenate(reg)
     sg = np.concatenate(sig)
+    extra = mfdr_metrics(logs, skip_s) if any(lg.mfdr_target > 0.0 for lg in logs) else {}
     return {
         "median_abs_cents": float(np.median(c)),
         "p90_abs_cents": float(np.percentile(c, 90)),
@@ -364,6 +443,30 @@ def step_metrics(logs: list[EpisodeLog], skip_s: float = SKIP_S) -> dict:
         "frac_silent": float(np.mean(~ph)),
         "mean_sigma_max_pa": float(np.mean(sg)) if len(sg) else 0.0,
         "episodes": len(logs),
+        **extra,
+    }
+
+
+def mfdr_metrics(logs: list[EpisodeLog], skip_s: float = SKIP_S) -> dict:
+    """The MFDR-task metrics (:data:`MFDR_KEYS`, see the module docstring) over the same steps."""
+    err, over = [], []
+    for lg in logs:
+        t = np.asarray(lg.t)
+        m = t > skip_s + 1e-9
+        ph = np.asarray(lg.phon)[m] & (np.asarray(lg.f0)[m] > 0)
+        md = np.asarray(lg.mfdr)[m]
+        e = np.full(md.shape, SILENT_OCTAVES)
+        ok = ph & (md > 0.0)
+        if lg.mfdr_target > 0.0:
+            e[ok] = np.minimum(np.abs(np.log2(md[ok] / lg.mfdr_target)), SILENT_OCTAVES)
+        err.append(e)
+        over.append(np.asarray(lg.sigma)[m][ph] > lg.sigma_threshold)
+    e = np.concatenate(err)
+    ov = np.concatenate(over)
+    return {
+        "median_abs_log2_mfdr": float(np.median(e)),
+        "frac_mfdr_within_0.15": float(np.mean(e <= WITHIN_OCTAVES)),
+        "frac_sigma_over_threshold": float(np.mean(ov)) if len(ov) else 0.0,
     }
 
 
@@ -458,11 +561,14 @@ def evaluate(
             seed0=seed0,
         )
         log = run_episode(env, policy, s, opts)
-        log.band_pos = band_position(cfg, opts)
+        log.band_pos = band_position(cfg, {**opts, "target": log.target})
         log.redraws = redraws
         logs.append(log)
     env.close()
-    return step_metrics(logs), logs
+    metrics = step_metrics(logs)
+    if cfg.task_spec.moving_target:
+        metrics.update(moving_target_metrics(logs))
+    return metrics, logs
 
 
 def per_target_rows(logs: list[EpisodeLog], protocol: str = "legacy", targets: str = "band") -> list[dict]:

@@ -44,7 +44,8 @@ TERMINATION_REASONS = {
     kn.ST_SLIDING: "sliding_contact",
 }
 
-#: info keys read straight off the step record: (key, record column, factor to the key's unit)
+#: info keys read straight off the step record: (key, record column, factor to the key's unit); then
+#: ``reward_<term>`` for the task's terms (:meth:`FoldBatch.info_columns`)
 PLAIN_INFO = (
     ("f0_hz", R.f0, 1.0),
     ("pitch_error_st", R.pitch_error, 1.0),
@@ -56,9 +57,9 @@ PLAIN_INFO = (
     ("area_amplitude_mm2", R.area_amplitude, 1e6),
     ("contact_fraction", R.contact_fraction, 1.0),
     ("sigma_max_pa", R.sigma_max, 1.0),
-) + tuple(("reward_" + name, RECORD_TERMS + k, 1.0) for k, name in enumerate(rewards.NAMES))
-
-#: the reset options
+    ("mfdr_lps2", R.mfdr, 1e3),
+    ("mfdr_target_lps2", R.mfdr_target, 1e3),
+)
 
 
 @lru_cache(maxsize=16)
@@ -97,11 +98,29 @@ class FoldBatch:
         self.steps = np.zeros(n, dtype=np.int64)
         self.drift = np.zeros(n)
         self.delay: list[deque] = [deque() for _ in range(n)]
+        # the realism features of every row's episode: the config's values, or drawn at reset
+        # from the row's generator when the config gives a range (:meth:`_draw_realism`)
+        self.obs_noise = np.full(n, cfg.obs_noise)
+        self.action_delay = np.full(n, cfg.action_delay, dtype=np.int64)
+        self.pressure_drift = np.full(n, cfg.pressure_drift)
+        self.any_noise = cfg.realism_bounds("obs_noise")[1] > 0.0
+        self.any_delay = cfg.realism_bounds("action_delay")[1] > 0
+        self.any_drift = cfg.realism_bounds("pressure_drift")[1] > 0.0
         n_wave = cfg.n_wave if cfg.obs_mode == "waveform" else 0
-        self.measured = ob.measured(cfg.tension, n_wave)
+        self.task = cfg.task_spec
+        #: the observed features' indices into the feature registry (the step core's ``fidx``)
+        self.fidx = ob.indices(cfg.features)
+        self.measured = ob.measured(cfg.features, n_wave)
+        self.info_cols = PLAIN_INFO + tuple(
+            ("reward_" + name, RECORD_TERMS + rewards.NAMES.index(name), 1.0) for name in self.task.rewards
+        )
+        #: per-row target F0 of every control step (a moving target only): column j for step j
+        self.target_f0 = np.zeros((n, self.task.max_episode_steps + 2)) if self.task.moving_target else None
         self.wave_idx = np.linspace(0, self.n_rec - 2, cfg.n_wave).round().astype(np.int64)
         self.fold_cache: dict[tuple[float, float], tuple] = {}
-        self.plain_actions = not (cfg.action_delay or cfg.pressure_drift > 0.0 or cfg.target_schedule_every)
+        # no delay, drift or schedule: the single env sets its action with set_action_one (which also moves
+        # a moving target)
+        self.plain_actions = not (self.any_delay or self.any_drift or cfg.target_schedule_every)
         self._views()
 
     def _views(self) -> None:
@@ -165,12 +184,29 @@ class FoldBatch:
                     f2 = f1 * cfg.f2 / cfg.f1
             if "f2" in opts:
                 f2 = number("options['f2']", opts["f2"], f1, 2000.0, lo_open=True)
-            band = cfg.target_band(f1)
-            target = float(np.exp(rng.uniform(math.log(band[0]), math.log(band[1]))))
+            targets = self.task.draw_targets(rng, cfg, f1, f2)
+            f0 = np.atleast_1d(np.asarray(targets.f0, dtype=float))
+            mfdr_target = targets.mfdr
             if "target" in opts:
-                target = number("options['target']", opts["target"], 10.0, 5000.0)
-            p0 = opts.get("p_lungs", cfg.init_p_lungs)
-            g0 = opts.get("gap", cfg.init_gap)
+                f0 = np.array([number("options['target']", opts["target"], 10.0, 5000.0)])
+            if "mfdr_target" in opts:
+                mfdr_target = number("options['mfdr_target']", opts["mfdr_target"], 0.0, 1e3)
+            target = float(f0[0])
+            target_next = target
+            if self.target_f0 is not None:
+                width = self.target_f0.shape[1]
+                row = self.target_f0[i]
+                row[: min(len(f0), width)] = f0[:width]
+                row[len(f0) :] = f0[-1]
+                target_next = float(row[1])
+            self._draw_realism(i, rng)
+            p0, g0 = cfg.init_p_lungs, cfg.init_gap
+            if cfg.init_p_lungs_range is not None:
+                p0 = float(rng.uniform(*cfg.init_p_lungs_range))
+            if cfg.init_gap_range is not None:
+                g0 = float(rng.uniform(*cfg.init_gap_range))
+            p0 = opts.get("p_lungs", p0)
+            g0 = opts.get("gap", g0)
             s0 = 1.0
             if cfg.tension:  # (the default 1 must lie in the configured range too)
                 s0 = number("options['tension']", opts.get("tension", 1.0), *cfg.tension_range)
@@ -179,6 +215,8 @@ class FoldBatch:
             A["FV"][i] = fv
             A["PAR"][i] = par
             A["PAR"][i, P.target] = target
+            A["PAR"][i, P.target_next] = target_next
+            A["PAR"][i, P.mfdr_target] = mfdr_target
             A["Y"][i] = kn.new_state(0.1e-3, 0.1e-3, fold.l)
             shape_from_table(self.table.edges, self.table.coef, g0, A["SHA"][i])
             A["SHB"][i] = A["SHA"][i]
@@ -204,7 +242,7 @@ class FoldBatch:
             self.failed[i] = 0
             self.steps[i] = 0
             self.drift[i] = 0.0
-            self.delay[i] = deque([np.array(a0[: cfg.n_act])] * cfg.action_delay)
+            self.delay[i] = deque([np.array(a0[: cfg.n_act])] * int(self.action_delay[i]))
         active = np.zeros(self.n, dtype=np.bool_)
         active[list(rows)] = True
         for _ in range(max(cfg.n_pre, 1)):
@@ -213,6 +251,17 @@ class FoldBatch:
         for i in rows:
             self.failed[i] = st[i] & kn.FATAL
             A["CTRL"][i, C.prev_action0 : C.prev_action0 + 3] = A["CTRL"][i, C.action0 : C.action0 + 3]
+
+    def _draw_realism(self, i: int, rng) -> None:
+        """Row i's observation noise, action delay and pressure drift for its new episode: each drawn
+        uniformly from ``rng`` where the config gives its range (in that order), else the fixed value."""
+        cfg = self.cfg
+        if cfg.obs_noise_range is not None:
+            self.obs_noise[i] = rng.uniform(*cfg.obs_noise_range)
+        if cfg.action_delay_range is not None:
+            self.action_delay[i] = rng.integers(cfg.action_delay_range[0], cfg.action_delay_range[1] + 1)
+        if cfg.pressure_drift_range is not None:
+            self.pressure_drift[i] = rng.uniform(*cfg.pressure_drift_range)
 
     def _run(self, active) -> None:
         A = self.a
@@ -235,6 +284,7 @@ class FoldBatch:
             self.wave_idx,
             self.obs_lo,
             self.obs_hi,
+            self.fidx,
         )
         if self.n == 1:  # serial entry point: no worker threads, no thread-count switch
             if active[0]:
@@ -303,7 +353,7 @@ class FoldBatch:
         pressure drift)."""
         cfg = self.cfg
         act = actions
-        if cfg.action_delay:
+        if self.any_delay:  # (a row without delay has an empty queue: its action passes through)
             eff = np.empty_like(act)
             for i in rows:
                 q = self.delay[i]
@@ -317,25 +367,42 @@ class FoldBatch:
         else:
             ctrl[rows, C.action0 : C.action0 + cfg.n_act] = act[rows]
             ctrl[rows, C.map_actions] = 1.0
-        if cfg.pressure_drift > 0.0:
+        if self.any_drift:
             k = math.exp(-cfg.control_dt / cfg.drift_time)
-            sd = cfg.pressure_drift * math.sqrt(1.0 - k * k)
             for i in rows:
-                self.drift[i] = self.drift[i] * k + sd * rngs[i].standard_normal()
-                ctrl[i, C.pressure_drift] = self.drift[i]
+                if self.pressure_drift[i] > 0.0:
+                    sd = float(self.pressure_drift[i]) * math.sqrt(1.0 - k * k)
+                    self.drift[i] = self.drift[i] * k + sd * rngs[i].standard_normal()
+                    ctrl[i, C.pressure_drift] = self.drift[i]
+        if self.target_f0 is not None:  # the moving target of each row's next step
+            self.steps[rows] += 1
+            last = self.target_f0.shape[1] - 1
+            j = np.minimum(self.steps[rows], last)
+            self.a["PAR"][rows, P.target] = self.target_f0[rows, j]
+            self.a["PAR"][rows, P.target_next] = self.target_f0[rows, np.minimum(j + 1, last)]
         if cfg.target_schedule_every:
             for i in rows:
                 self.steps[i] += 1
                 if self.steps[i] % cfg.target_schedule_every == 0:
-                    band = cfg.target_band(self.a["PAR"][i, P.f1])
+                    band = cfg.target_band(self.a["PAR"][i, P.f1], self.a["PAR"][i, P.f2])
                     self.a["PAR"][i, P.target] = float(
                         np.exp(rngs[i].uniform(math.log(band[0]), math.log(band[1])))
                     )
 
     def set_action_one(self, action: np.ndarray) -> None:
-        """:meth:`set_actions` for a batch of one without delay, drift or schedule."""
+        """:meth:`set_actions` for a batch of one without delay, drift or schedule (the same numbers, with
+        scalar operations: the single env's per-step cost)."""
         self.act_one[:] = action
         self.ctrl_one[C.map_actions] = 1.0
+        if self.target_f0 is not None:  # the moving target of the next step, as in set_actions
+            tf = self.target_f0[0]
+            k = int(self.steps[0]) + 1
+            self.steps[0] = k
+            last = len(tf) - 1
+            j = min(k, last)
+            par = self.a["PAR"][0]
+            par[P.target] = tf[j]
+            par[P.target_next] = tf[min(j + 1, last)]
 
     def step(self, active) -> np.ndarray:
         """Run the core on ``active`` rows; returns the fatal status per row (0 = fine)."""
@@ -360,13 +427,13 @@ class FoldBatch:
 
     def observations(self, rngs=None, rows=None) -> np.ndarray:
         """Observation rows [N, dim] float32 (noise drawn from rngs[i] for i in rows)."""
-        cfg = self.cfg
         obs = self.a["OBS"]
-        if cfg.obs_noise > 0.0 and rngs is not None:
+        if self.any_noise and rngs is not None:
             obs = obs.copy()
             for i in rows:
-                noise = rngs[i].standard_normal(obs.shape[1]) * cfg.obs_noise
-                obs[i] += noise * self.measured
+                if self.obs_noise[i] > 0.0:
+                    noise = rngs[i].standard_normal(obs.shape[1]) * float(self.obs_noise[i])
+                    obs[i] += noise * self.measured
             np.clip(obs, self.obs_lo, self.obs_hi, out=obs)
         return obs.astype(np.float32)
 
@@ -380,7 +447,7 @@ class FoldBatch:
                 if fatal & bit:
                     reason = name
                     break
-        d = {key: rec[col] * f for key, col, f in PLAIN_INFO}
+        d = {key: rec[col] * f for key, col, f in self.info_cols}
         d["target_hz"] = par[P.target]
         d["f1_hz"] = par[P.f1]
         d["f2_hz"] = par[P.f2]
@@ -401,7 +468,7 @@ class FoldBatch:
                 reason[(fatal & bit) != 0] = name
         d = {
             # rows of the fresh copy, scaled only where the unit changes
-            **{key: (rec[col] * f if f != 1.0 else rec[col]) for key, col, f in PLAIN_INFO},
+            **{key: (rec[col] * f if f != 1.0 else rec[col]) for key, col, f in self.info_cols},
             "target_hz": self.a["PAR"][:, P.target].copy(),
             "f1_hz": self.a["PAR"][:, P.f1].copy(),
             "f2_hz": self.a["PAR"][:, P.f2].copy(),

@@ -1,7 +1,8 @@
 """The environments' configuration: a frozen dataclass of the constructor arguments, validated once.
 
-Every field is a keyword argument of :class:`~vf_gym.envs.hold_pitch.HoldPitchEnv`
-(whose docstring is the user documentation); a bad value raises a one-line
+Every field is a keyword argument of the envs (:class:`~vf_gym.envs.tasks.hold_pitch.HoldPitchEnv`'s
+docstring is the user documentation; the other tasks' env docstrings add theirs), and
+:meth:`Config.of` applies a task's defaults under the user's arguments; a bad value raises a one-line
 ``ValueError`` naming the argument, the value and the valid range.  Derived
 values (``n_steps``, ``n_act``, ``n_pre``, the settings row, the reward
 weights, the spaces) are properties and methods, never stored attributes.
@@ -19,6 +20,7 @@ from vf_gym.core import kernel as kn
 from vf_gym.envs import observations as ob
 from vf_gym.envs import rewards
 from vf_gym.envs.layout import N_CYCLES, SETTINGS
+from vf_gym.envs.tasks.base import Task, get_task
 from vf_gym.model.params import FoldParams, check_range
 
 #: smoothing names and the kernel's codes
@@ -75,8 +77,10 @@ def pair(name: str, value, lo: float, hi: float) -> tuple[float, float]:
 
 @dataclass(frozen=True)
 class Config:
-    """Validated constructor arguments (documented in :class:`~vf_gym.envs.hold_pitch.HoldPitchEnv`)."""
+    """Validated constructor arguments (documented in :class:`~vf_gym.envs.tasks.hold_pitch.HoldPitchEnv`)."""
 
+    task: str = "hold_pitch"
+    """the task (:data:`vf_gym.envs.tasks.TASKS`): target process, observation, reward terms"""
     control_dt: float = 0.02
     """control step [s]; a whole multiple of ``tau``"""
     tau: float = 50e-6
@@ -121,10 +125,20 @@ class Config:
     """std of an Ornstein-Uhlenbeck drift of the lung pressure [Pa]; 0: none"""
     drift_time: float = 0.5
     """time constant of the pressure drift [s]"""
+    obs_noise_range: tuple[float, float] | None = None
+    """draw ``obs_noise`` per episode uniformly from this range; None: ``obs_noise`` in every episode"""
+    action_delay_range: tuple[int, int] | None = None
+    """draw ``action_delay`` per episode uniformly from these whole steps (both included); None: fixed"""
+    pressure_drift_range: tuple[float, float] | None = None
+    """draw ``pressure_drift`` per episode uniformly from this range [Pa]; None: ``pressure_drift``"""
     init_p_lungs: float = 500.0
     """lung pressure of the pre-roll [Pa]"""
     init_gap: float = 0.3e-3
     """half-gap of the pre-roll [m]"""
+    init_p_lungs_range: tuple[float, float] | None = None
+    """draw the pre-roll's lung pressure per episode uniformly from this range [Pa]; None: ``init_p_lungs``"""
+    init_gap_range: tuple[float, float] | None = None
+    """draw the pre-roll's half-gap per episode uniformly from this range [m]; None: ``init_gap``"""
     preroll: float = 0.1
     """pre-roll duration after a reset [s]"""
     v1_max: float = 1.5
@@ -147,6 +161,12 @@ class Config:
     """target area amplitude [m^2] of the loudness term; None: no loudness term"""
     w_loudness: float = 0.5
     """weight of the loudness term (:func:`vf_gym.envs.rewards.loudness`)"""
+    w_mfdr: float = 0.0
+    """weight of the MFDR term (:func:`vf_gym.envs.rewards.mfdr`)"""
+    sigma_threshold: float = 3000.0
+    """impact stress sigma_max above which the safety term applies [Pa]"""
+    w_safety: float = 0.0
+    """weight of the safety term (:func:`vf_gym.envs.rewards.safety`)"""
     w_fail: float = 500.0
     """penalty on termination"""
     irr_threshold: float = 0.12
@@ -156,9 +176,23 @@ class Config:
     fold: FoldParams = field(default_factory=FoldParams)
     """the fold (its tuning is replaced by f1, f2)"""
 
+    @classmethod
+    def of(cls, **kwargs) -> Config:
+        """The config of ``kwargs`` over the defaults of its task (``kwargs["task"]``, default
+        "hold_pitch"); an unknown argument raises ValueError naming it."""
+        task = get_task(kwargs.get("task", "hold_pitch"))
+        unknown = sorted(set(kwargs) - set(cls.__dataclass_fields__))
+        if unknown:
+            raise ValueError(
+                f"unknown argument(s) {unknown}; the arguments are the fields of vf_gym.envs.Config"
+            )
+        return cls(**{**task.defaults, **kwargs})
+
     def __post_init__(self) -> None:
         def put(name, value):
             object.__setattr__(self, name, value)
+
+        get_task(self.task)
 
         put("control_dt", number("control_dt", self.control_dt, 1e-3, 1.0))
         put("tau", number("tau", self.tau, 1e-6, 1e-4))
@@ -182,14 +216,44 @@ class Config:
             put("target_range", pair("target_range", self.target_range, 10.0, 5000.0))
         every = number("target_schedule_every", self.target_schedule_every, 0, 1e9, integer=True)
         put("target_schedule_every", int(every))
+        check(
+            "target_schedule_every",
+            not (self.target_schedule_every and self.task_spec.moving_target),
+            self.target_schedule_every,
+            f"0 for the task {self.task!r}, whose target moves by itself",
+        )
         check("obs_mode", self.obs_mode in OBS_MODES, self.obs_mode, f"one of {OBS_MODES}")
         put("n_wave", int(number("n_wave", self.n_wave, 2, 4096, integer=True)))
         put("obs_noise", number("obs_noise", self.obs_noise, 0.0, 10.0))
         put("action_delay", int(number("action_delay", self.action_delay, 0, 100, integer=True)))
         put("pressure_drift", number("pressure_drift", self.pressure_drift, 0.0, 1e4))
         put("drift_time", number("drift_time", self.drift_time, 0.0, 1e4, lo_open=True))
+        # per-episode draws of the realism features: a range replaces the fixed value, never adds to it
+        for name, lo, hi in (
+            ("obs_noise", 0.0, 10.0),
+            ("action_delay", 0, 100),
+            ("pressure_drift", 0.0, 1e4),
+        ):
+            rng = getattr(self, name + "_range")
+            if rng is None:
+                continue
+            rng = pair(name + "_range", rng, lo, hi)
+            if name == "action_delay":
+                check(name + "_range", all(v == int(v) for v in rng), rng, "a pair of whole numbers of steps")
+                rng = (int(rng[0]), int(rng[1]))
+            put(name + "_range", rng)
+            check(
+                name,
+                getattr(self, name) == 0,
+                getattr(self, name),
+                f"0 with {name}_range = {rng} (a range draws it per episode; {name}_range=None fixes it)",
+            )
         put("init_p_lungs", number("init_p_lungs", self.init_p_lungs, *self.p_range))
         put("init_gap", number("init_gap", self.init_gap, *self.gap_range))
+        if self.init_p_lungs_range is not None:
+            put("init_p_lungs_range", pair("init_p_lungs_range", self.init_p_lungs_range, *self.p_range))
+        if self.init_gap_range is not None:
+            put("init_gap_range", pair("init_gap_range", self.init_gap_range, *self.gap_range))
         put("preroll", number("preroll", self.preroll, 0.0, 10.0))
         put("v1_max", number("v1_max", self.v1_max, 0.0, 1.85, lo_open=True))
         put("rec_every", int(number("rec_every", self.rec_every, 1, self.n_steps, integer=True)))
@@ -199,6 +263,7 @@ class Config:
                 put(f.name, number(f.name, getattr(self, f.name), 0.0, 1e6))
         if self.loudness_target is not None:
             put("loudness_target", number("loudness_target", self.loudness_target, 0.0, 1e-3, lo_open=True))
+        put("sigma_threshold", number("sigma_threshold", self.sigma_threshold, 1.0, 1e7))
         put("irr_threshold", number("irr_threshold", self.irr_threshold, 0.0, 10.0, lo_open=True))
         put("n_irr", int(number("n_irr", self.n_irr, 3, N_CYCLES, integer=True)))
         check("fold", isinstance(self.fold, FoldParams), self.fold, "a vf_gym.FoldParams")
@@ -218,6 +283,12 @@ class Config:
     def n_pre(self) -> int:
         """Control steps of the pre-roll."""
         return int(math.ceil(self.preroll / self.control_dt - 1e-9))
+
+    def realism_bounds(self, name: str) -> tuple[float, float]:
+        """(least, greatest) ``obs_noise``, ``action_delay`` or ``pressure_drift`` an episode can have."""
+        rng = getattr(self, name + "_range")
+        v = getattr(self, name)
+        return (v, v) if rng is None else rng
 
     def settings(self) -> np.ndarray:
         """The step core's settings row: :data:`vf_gym.envs.layout.SETTINGS`, then :meth:`reward_weights`."""
@@ -242,6 +313,7 @@ class Config:
             "s_hi": self.tension_range[1],
             "tension": 1.0 if self.tension else 0.0,
             "n_wave": self.n_wave if self.obs_mode == "waveform" else 0,
+            "sigma_threshold": self.sigma_threshold,
         }
         assert tuple(values) == SETTINGS._fields
         return np.array([float(v) for v in values.values()] + list(self.reward_weights()))
@@ -250,10 +322,14 @@ class Config:
         """The weight ``w_<term>`` of every reward term, in :data:`vf_gym.envs.rewards.TERMS` order."""
         return np.array([float(getattr(self, "w_" + name)) for name in rewards.NAMES])
 
-    def target_band(self, f1: float) -> tuple[float, float]:
-        """Default target band [Hz] for a fold of first natural frequency f1 [Hz]."""
+    def target_band(self, f1: float, f2: float | None = None) -> tuple[float, float]:
+        """Default target band [Hz] for a fold of natural frequencies f1, f2 [Hz] (f2 None: f1 × f2/f1
+        of the config); the task's ``target_band`` when it has one (without the tension action)."""
         if self.target_range is not None:
             return self.target_range
+        band = self.task_spec.target_band
+        if band is not None and not self.tension:
+            return band(self, f1, f1 * self.f2 / self.f1 if f2 is None else f2)
         if self.tension:
             return (
                 TENSION_BAND_REL[0] * self.tension_range[0] * f1,
@@ -261,9 +337,24 @@ class Config:
             )
         return TARGET_BAND_REL[0] * f1, TARGET_BAND_REL[1] * f1
 
+    @property
+    def task_spec(self) -> Task:
+        """The registered :class:`~vf_gym.envs.tasks.Task` of ``task``."""
+        return get_task(self.task)
+
+    @property
+    def features(self) -> tuple[str, ...]:
+        """The observed features, in order (the task's, and ``tension`` with the tension action)."""
+        return self.task_spec.features(self.tension)
+
+    @property
+    def n_wave_obs(self) -> int:
+        """Waveform samples per signal in the observation (0 in the "features" mode)."""
+        return self.n_wave if self.obs_mode == "waveform" else 0
+
     def obs_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """Lower and upper bounds of the observation (:mod:`vf_gym.envs.observations`)."""
-        return ob.bounds(self.tension, self.n_wave if self.obs_mode == "waveform" else 0)
+        return ob.bounds(self.features, self.n_wave_obs)
 
     def spaces(self) -> tuple[spaces.Box, spaces.Box]:
         """(action space, observation space)."""
