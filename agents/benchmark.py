@@ -21,8 +21,12 @@ shipped ``PPOConfig`` of ``agents/train_ppo.py``: 16 rows of the native
 vector env, VecNormalize), RecurrentPPO (sb3-contrib, an LSTM policy with the
 same rollout settings), SAC and TD3 (one env row, SB3's defaults but
 gamma = 0.98).  Every algorithm trains through VecNormalize (observations and
-rewards), and evaluates with its observation statistics.  Tasks: the
-registered ids, ``vf_gym.envs.ENV_IDS``.
+rewards), and evaluates with its observation statistics.  Tasks:
+``DEFAULT_ENVS`` (HoldPitch-v0, HoldPitchRandomFold-v0, HoldPitchTension-v0,
+the ids the default grid was timed on); ``--envs ID,...`` any registered ids
+and ``--envs all`` every one, ``vf_gym.envs.ENV_IDS`` (the score, time within
+±20 cents, is the pitch task's; a task with other goals is scored by that
+part only).
 
 Records and resuming
 --------------------
@@ -54,7 +58,7 @@ tasks, a markdown table (``--md``) and a performance profile figure
 
 The default grid
 ----------------
-4 algorithms × the 3 registered ids × seeds 0-4 = 60 runs, with the budgets
+4 algorithms × the 3 ``DEFAULT_ENVS`` × seeds 0-4 = 60 runs, with the budgets
 ``DEFAULT_STEPS`` (PPO 200 000 env steps, SAC 2 000, TD3 2 000,
 RecurrentPPO 4 096 = one rollout and one update) and 50 evaluation episodes
 per run.  The
@@ -95,6 +99,8 @@ ALGOS = ("ppo", "sac", "td3", "recurrentppo")
 DEFAULT_STEPS = {"ppo": 200_000, "sac": 2_000, "td3": 2_000, "recurrentppo": 4_096}
 DEFAULT_SEEDS = 5
 DEFAULT_EVAL_EPISODES = 50
+#: the default grid's tasks (the ids it was timed on); ``--envs all`` is every registered id, ENV_IDS
+DEFAULT_ENVS = ("vf_gym/HoldPitch-v0", "vf_gym/HoldPitchRandomFold-v0", "vf_gym/HoldPitchTension-v0")
 SCORE = "frac_within_20_cents"
 #: hyperparameters per algorithm; "n_envs" rows of the native vector env, the rest are SB3 arguments
 #: (``net_arch`` and ``log_std_init`` go to policy_kwargs, ``lr_final_frac`` is a linear decay of the
@@ -358,7 +364,7 @@ def make_tasks(
     (missing algorithms: DEFAULT_STEPS); ``hyper`` overrides HYPER entries per algorithm."""
     from vf_gym.envs import ENV_IDS
 
-    envs = list(envs or ENV_IDS)
+    envs = list(ENV_IDS) if envs in (["all"], ("all",), "all") else list(envs or DEFAULT_ENVS)
     seeds = list(range(seeds)) if isinstance(seeds, int) else list(seeds)
     if steps is None:
         steps = {}
@@ -634,7 +640,12 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="benchmark.py", description=__doc__.splitlines()[0])
     p.add_argument("--out", default=None, help="record folder (default runs/benchmark, runs/benchmark_quick)")
     p.add_argument("--algos", type=_csv, default=None, help=f"comma-separated, among {','.join(ALGOS)}")
-    p.add_argument("--envs", type=_csv, default=None, help="comma-separated ids (default: every ENV_IDS)")
+    p.add_argument(
+        "--envs",
+        type=_csv,
+        default=None,
+        help="comma-separated ids, or all (default: the HoldPitch, RandomFold and Tension ids)",
+    )
     p.add_argument("--seeds", type=int, default=None, help=f"seeds 0..N-1 (default {DEFAULT_SEEDS})")
     p.add_argument(
         "--steps",

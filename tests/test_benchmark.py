@@ -383,3 +383,9 @@ def test_readme_benchmark_table_is_the_summary_of_the_shipped_records(folder):
     md = bm.summarize(REPO / "agents" / "results" / folder)["markdown"]
     assert md == (REPO / "agents" / "results" / folder / "summary.md").read_text()
     assert md in (REPO / "agents" / "README.md").read_text()
+
+
+def test_default_grid_is_the_timed_one_and_all_means_every_id(tmp_path):
+    tasks = bm.make_tasks(tmp_path, seeds=5)
+    assert len(tasks) == 4 * 3 * 5 and {t["env"] for t in tasks} == set(bm.DEFAULT_ENVS)
+    assert {t["env"] for t in bm.make_tasks(tmp_path, algos=("ppo",), envs=["all"], seeds=1)} == set(ENV_IDS)
