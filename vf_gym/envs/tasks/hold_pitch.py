@@ -193,8 +193,11 @@ class HoldPitchEnv(VoiceEnv):
     ``obs_noise`` (0: std of Gaussian noise added to the measured components,
     in observation units), ``action_delay`` (0 control steps),
     ``pressure_drift`` (0 Pa: std of an Ornstein–Uhlenbeck drift of the lung
-    pressure with time constant ``drift_time`` = 0.5 s), ``init_p_lungs``,
-    ``init_gap``, ``preroll``, ``v1_max``, ``rec_every`` (2 sub-steps = 100 µs
+    pressure with time constant ``drift_time`` = 0.5 s), ``obs_noise_range``,
+    ``action_delay_range``, ``pressure_drift_range`` (default None; a range
+    draws that value per episode), ``init_p_lungs``, ``init_gap``,
+    ``init_p_lungs_range``, ``init_gap_range`` (default None; a range draws
+    the pre-roll's point per episode), ``preroll``, ``v1_max``, ``rec_every`` (2 sub-steps = 100 µs
     between trace samples), the reward weights above, ``irr_threshold``, ``n_irr``
     (6) and ``fold`` (a :class:`vf_gym.FoldParams`; its tuning is replaced by
     f1, f2).  These are the fields of :class:`vf_gym.envs.config.Config`, each
