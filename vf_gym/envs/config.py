@@ -163,8 +163,9 @@ class Config:
     """weight of the loudness term (:func:`vf_gym.envs.rewards.loudness`)"""
     w_mfdr: float = 0.0
     """weight of the MFDR term (:func:`vf_gym.envs.rewards.mfdr`)"""
-    sigma_threshold: float = 3000.0
-    """impact stress sigma_max above which the safety term applies [Pa]"""
+    sigma_threshold: float = 2000.0
+    """impact stress sigma_max above which the safety term applies [Pa]; 2 kPa: the median sigma_max of
+    the measured voice map and the narrow-gap plateau of the paper's Fig. 11 (docs/envs.md)"""
     w_safety: float = 0.0
     """weight of the safety term (:func:`vf_gym.envs.rewards.safety`)"""
     w_fail: float = 500.0
