@@ -264,7 +264,8 @@ def test_pretrained_beats_constant(path):
 @pytest.mark.slow
 @pytest.mark.parametrize("path", PRETRAINED, ids=[p.name for p in PRETRAINED])
 def test_pretrained_evaluation_equals_its_record(path):
-    """The shipped record's 100-episode protocol output, bit for bit (the files must not change)."""
+    """The shipped record's 100-episode protocol output, bit for bit (the files must not change); the
+    protocol is the record's ``eval_protocol`` (the HoldPitch records': the legacy grid)."""
     rec = json.loads(path.with_suffix(".json").read_text())
     protocol = rec.get("eval_protocol", "legacy")  # the records before the fair protocol: legacy
     assert ev.evaluate(env_of(path), str(path), episodes=100, protocol=protocol)[0] == rec["eval_output"]
@@ -299,7 +300,15 @@ def test_the_shipped_policies_are_package_data():
     names = {p.name for p in PRETRAINED}
     assert names == {
         f"ppo_{e}.zip"
-        for e in ("HoldPitch-v0", "HoldPitchRandomFold-v0", "HoldPitchTension-v0", "HoldPitchRandomized-v0")
+        for e in (
+            "HoldPitch-v0",
+            "HoldPitchRandomFold-v0",
+            "HoldPitchTension-v0",
+            "FollowContour-v0",
+            "HoldPitchRandomized-v0",
+            "PitchLoudness-v0",
+            "SafePhonation-v0",
+        )
     }
     env = gym.make(HOLD)
     assert make_policy("pretrained", env).name == "ppo_HoldPitch-v0.zip"
