@@ -263,12 +263,12 @@ class FoldBatch:
         )
         if self.n == 1:  # serial entry point: no worker threads, no thread-count switch
             if active[0]:
-                announce_compile("the env's numba kernels", 20, step.step_single)
+                announce_compile("the env's numba kernels", 11, step.step_single)
                 step.step_single(*args)
             return
         args += (active, self.smoothing_table)
         if not step.step_batch.overloads:
-            if announce_compile("the vector env's numba kernels", 45, step.step_batch):
+            if announce_compile("the vector env's numba kernels", 17, step.step_batch):
                 self._compile_lanes_first()
         if self.num_threads == "auto":
             key = self._auto.choose()

@@ -245,7 +245,7 @@ def simulate(
     y = initial_state(fold, w0) if state is None else np.array(state, dtype=float)
     n_chunk = max(record_every, int(round(chunk / tau)) // record_every * record_every)
     scratch = np.zeros(kn.NSCRATCH)
-    announce_compile("the numba kernels", 15, advance)
+    announce_compile("the numba kernels", 6, advance)
     data = np.empty((-(-n_total // record_every) + 1, kn.NTRACE))
     evs = []
     status = 0
