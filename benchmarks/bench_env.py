@@ -218,7 +218,7 @@ def bench_vector(ns, n_steps: int, repeats: int) -> list[dict]:
     for n in ns:
         acts = actions(n_steps, n)
         venv = gym.make_vec(ENV_ID, num_envs=n)
-        assert type(venv.unwrapped).__name__ == "HoldPitchVectorEnv"
+        assert type(venv.unwrapped).__name__ == "VoiceVectorEnv"
         # the same with the thread count fixed at 2 (no ThreadChooser probes)
         venv2 = gym.make_vec(ENV_ID, num_envs=n, num_threads=2)
         singles = [gym.make(ENV_ID) for _ in range(n)]
