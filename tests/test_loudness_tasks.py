@@ -16,6 +16,7 @@ import pytest
 import vf_gym  # noqa: F401
 from vf_gym.envs import ENV_IDS, TASKS
 from vf_gym.envs import observations as ob
+from vf_gym.envs.config import SIGMA_THRESHOLD_PA
 from vf_gym.envs.layout import PARAMS
 from vf_gym.envs.tasks import voice_map
 from vf_gym.envs.tasks.pitch_loudness import PitchLoudnessEnv
@@ -76,7 +77,7 @@ def test_targets_are_measured_pairs_inside_the_action_box(env_id, kw):
 def test_defaults_and_the_threshold():
     pl, sp = gym.make(PL).unwrapped.cfg, gym.make(SP).unwrapped.cfg
     assert pl.tension and sp.tension and pl.w_mfdr == 1.0 and sp.w_safety == 3.0 and pl.w_safety == 0.0
-    assert pl.sigma_threshold == sp.sigma_threshold == voice_map.SIGMA_THRESHOLD_PA
+    assert pl.sigma_threshold == sp.sigma_threshold == SIGMA_THRESHOLD_PA == 2000.0
     assert gym.make(SP, sigma_threshold=2500.0).unwrapped.cfg.sigma_threshold == 2500.0
 
 

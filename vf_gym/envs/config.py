@@ -39,6 +39,9 @@ TARGET_BAND_REL = (0.95, 1.06)
 #: spans 75.0 Hz at tension 0.8 to 253.4 Hz at tension 2.4 for f1 = 100 Hz,
 #: so the default tension range (0.8, 2.4) gives 76-252 Hz
 TENSION_BAND_REL = (0.95, 1.05)
+#: the default tissue-safety threshold [Pa]: the voice map's median sigma_max (2.15 kPa) rounded to
+#: 0.5 kPa, at the level of the paper's narrow-gap plateau in Fig. 11 (docs/envs.md, "The voice map")
+SIGMA_THRESHOLD_PA = 2000.0
 #: area amplitude over a step above which the fold counts as phonating [m^2] (0.05 mm^2)
 PHONATION_AREA = 0.05e-6
 
@@ -163,9 +166,8 @@ class Config:
     """weight of the loudness term (:func:`vf_gym.envs.rewards.loudness`)"""
     w_mfdr: float = 0.0
     """weight of the MFDR term (:func:`vf_gym.envs.rewards.mfdr`)"""
-    sigma_threshold: float = 2000.0
-    """impact stress sigma_max above which the safety term applies [Pa]; 2 kPa: the median sigma_max of
-    the measured voice map and the narrow-gap plateau of the paper's Fig. 11 (docs/envs.md)"""
+    sigma_threshold: float = SIGMA_THRESHOLD_PA
+    """impact stress sigma_max above which the safety term applies [Pa] (:data:`SIGMA_THRESHOLD_PA`)"""
     w_safety: float = 0.0
     """weight of the safety term (:func:`vf_gym.envs.rewards.safety`)"""
     w_fail: float = 500.0

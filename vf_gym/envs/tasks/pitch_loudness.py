@@ -9,6 +9,7 @@ tension); the reward is HoldPitch's terms plus the MFDR term.
 
 from __future__ import annotations
 
+from vf_gym.envs.config import SIGMA_THRESHOLD_PA
 from vf_gym.envs.tasks import voice_map
 from vf_gym.envs.tasks.base import Targets, Task, register_task
 from vf_gym.envs.tasks.hold_pitch import TASK as HOLD_PITCH
@@ -20,7 +21,7 @@ OBSERVATION = HOLD_PITCH.observation + ("mfdr", "mfdr_error", "mfdr_target")
 REWARDS = ("pitch", "irregular", "rest", "action", "air", "mfdr")
 #: the config the task sets: the tension action, the MFDR term's weight, and the safety threshold that
 #: the evaluation's stress metric uses (the safety term itself weighs 0 here)
-DEFAULTS = {"tension": True, "w_mfdr": 1.0, "sigma_threshold": voice_map.SIGMA_THRESHOLD_PA}
+DEFAULTS = {"tension": True, "w_mfdr": 1.0, "sigma_threshold": SIGMA_THRESHOLD_PA}
 
 
 def draw_pitch_loudness(rng, cfg, f1: float, f2: float) -> Targets:

@@ -110,7 +110,7 @@ class SafePhonationEnv(VoiceEnv):
     As PitchLoudness-v0, plus ``sigma_threshold`` [Pa] (default 2000; the
     map's σ_max spans 0–4.4 kPa) and ``w_safety``; this task sets
     ``tension=True``, ``w_mfdr=1``, ``w_safety=3`` and ``sigma_threshold=2000``
-    (:data:`vf_gym.envs.tasks.voice_map.SIGMA_THRESHOLD_PA`).
+    (:data:`vf_gym.envs.config.SIGMA_THRESHOLD_PA`).
 
     ## Version History
 

@@ -31,9 +31,6 @@ from vf_gym.envs import observations as ob
 PATH = Path(__file__).with_name("data") / "voice_map.json"
 #: the fold the map was measured on: (f1, f2) [Hz]
 FOLD_HZ = (100.0, 105.0)
-#: the default tissue-safety threshold [Pa]: the voice map's median sigma_max (2.15 kPa) rounded to
-#: 0.5 kPa, at the level of the paper's narrow-gap plateau in Fig. 11 (docs/envs.md, "The voice map")
-SIGMA_THRESHOLD_PA = 2000.0
 #: the MFDR range of the targets [m^3/s^2]: the bounds of the mfdr_target feature, 2^±4 x 100 l/s^2
 _K = ob.FEATURE_NAMES.index("mfdr_target")
 MFDR_RANGE = (ob.MFDR_REF * 2.0 ** ob.FEATURE_LOW[_K], ob.MFDR_REF * 2.0 ** ob.FEATURE_HIGH[_K])
